@@ -1,0 +1,25 @@
+"""polyplace: exact free-placement nesting (Avnaim & Boissonnat 1989).
+
+The public library API. Heavy modules load on first use, so that
+``import polyplace_cli`` (and ``polyplace --version``) stays cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+from ._version import __version__
+
+__all__ = ["__version__"]
+
+_LAZY: dict[str, str] = {}
+
+
+def __getattr__(name: str):
+    target = _LAZY.get(name)
+    if target is None:
+        raise AttributeError(f"module 'polyplace_cli' has no attribute {name!r}")
+    module, _, attr = target.rpartition(".")
+    value = getattr(importlib.import_module(module, __name__), attr)
+    globals()[name] = value
+    return value

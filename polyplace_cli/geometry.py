@@ -1,0 +1,204 @@
+"""Geometric primitives shared by every layer: the one Tolerance, Shape, transforms.
+
+Conventions (used everywhere in polyplace):
+
+- A *ring* is an ``(k, 2)`` float64 numpy array of vertices with no repeated
+  closing vertex. Outer rings are counter-clockwise, holes clockwise (Shape
+  normalizes this on construction).
+- Angles are radians inside the library; names ending in ``_deg`` are degrees,
+  only at the boundary (files, CLI).
+- A placement maps a point ``p`` of a shape to ``R(theta) @ p + u``; mirroring,
+  when asked for, is ``x -> -x`` applied before the rotation.
+
+The tolerance policy (ALGORITHM.md §7): positions closer than
+``Tolerance.position`` are equal; overlaps thinner than it count as touching.
+The solver, the nesting and ``polyplace check`` all use the same rule, built
+from the same instance scale.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+import numpy as np
+
+__all__ = [
+    "Tolerance",
+    "Shape",
+    "Matrix",
+    "signed_area",
+    "as_ring",
+    "rotation_matrix",
+    "placement_matrix",
+    "apply_matrix",
+    "compose",
+    "invert",
+]
+
+#: relative size of the position tolerance against the instance's diameter
+POSITION_RELATIVE = 1e-9
+#: angle tolerance, radians
+ANGLE_TOLERANCE = 1e-12
+
+
+@dataclass(frozen=True)
+class Tolerance:
+    """The one tolerance of an instance.
+
+    ``position`` is an absolute length in the instance's units (about 1e-9 of
+    its diameter); ``angle`` is in radians. Build it with ``for_extent`` from
+    the bounding box of everything in play (sheet, parts, placed parts) so the
+    solver, the nesting and the checker agree.
+    """
+
+    position: float = 1e-9
+    angle: float = ANGLE_TOLERANCE
+
+    @classmethod
+    def for_extent(cls, diameter: float) -> "Tolerance":
+        diameter = float(diameter)
+        if not math.isfinite(diameter) or diameter <= 0:
+            diameter = 1.0
+        return cls(position=POSITION_RELATIVE * diameter)
+
+    @classmethod
+    def for_bounds(cls, *bounds: Sequence[float]) -> "Tolerance":
+        """Tolerance for the union of several ``(xmin, ymin, xmax, ymax)`` boxes."""
+        xs = [b[0] for b in bounds] + [b[2] for b in bounds]
+        ys = [b[1] for b in bounds] + [b[3] for b in bounds]
+        return cls.for_extent(math.hypot(max(xs) - min(xs), max(ys) - min(ys)))
+
+    def area(self, scale: float) -> float:
+        """Area below which an overlap of shapes of size ``scale`` is touching."""
+        return self.position * max(scale, self.position)
+
+
+def signed_area(ring: np.ndarray) -> float:
+    """Shoelace area, positive for counter-clockwise rings."""
+    x = ring[:, 0]
+    y = ring[:, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def as_ring(points: Iterable[Sequence[float]]) -> np.ndarray:
+    """An ``(k, 2)`` float array without a repeated closing vertex."""
+    ring = np.asarray(list(points) if not isinstance(points, np.ndarray) else points, dtype=float)
+    if ring.ndim != 2 or ring.shape[1] != 2:
+        raise ValueError(f"a ring needs (k, 2) coordinates, got shape {ring.shape}")
+    if len(ring) > 1 and np.array_equal(ring[0], ring[-1]):
+        ring = ring[:-1]
+    return np.ascontiguousarray(ring)
+
+
+def _oriented(ring: np.ndarray, ccw: bool) -> np.ndarray:
+    a = signed_area(ring)
+    if (a > 0) != ccw and a != 0:
+        ring = ring[::-1]
+    return np.ascontiguousarray(ring)
+
+
+@dataclass(frozen=True, eq=False)
+class Shape:
+    """A polygon with holes: ``outer`` counter-clockwise, ``holes`` clockwise."""
+
+    outer: np.ndarray
+    holes: tuple[np.ndarray, ...] = field(default_factory=tuple)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "outer", _oriented(as_ring(self.outer), True))
+        object.__setattr__(self, "holes", tuple(_oriented(as_ring(h), False) for h in self.holes))
+
+    # -- construction -------------------------------------------------------
+    @classmethod
+    def rectangle(cls, x0: float, y0: float, x1: float, y1: float) -> "Shape":
+        return cls(np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=float))
+
+    @classmethod
+    def from_shapely(cls, poly) -> "Shape":
+        """From a shapely Polygon (not MultiPolygon)."""
+        return cls(
+            np.asarray(poly.exterior.coords, dtype=float),
+            tuple(np.asarray(r.coords, dtype=float) for r in poly.interiors),
+        )
+
+    # -- queries -------------------------------------------------------------
+    @property
+    def rings(self) -> tuple[np.ndarray, ...]:
+        return (self.outer, *self.holes)
+
+    @property
+    def area(self) -> float:
+        return signed_area(self.outer) + sum(signed_area(h) for h in self.holes)
+
+    @property
+    def bounds(self) -> tuple[float, float, float, float]:
+        lo = self.outer.min(axis=0)
+        hi = self.outer.max(axis=0)
+        return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))
+
+    @property
+    def vertex_count(self) -> int:
+        return sum(len(r) for r in self.rings)
+
+    @property
+    def radius(self) -> float:
+        """Largest distance of a vertex from the shape's own origin (r_I of §6)."""
+        return float(np.sqrt((self.outer**2).sum(axis=1)).max())
+
+    def to_shapely(self):
+        import shapely
+
+        return shapely.Polygon(self.outer, [h for h in self.holes])
+
+    # -- transforms ----------------------------------------------------------
+    def transformed(self, matrix: "Matrix") -> "Shape":
+        """The shape mapped by an affine 2x3 matrix (orientation re-normalized)."""
+        return Shape(apply_matrix(matrix, self.outer), tuple(apply_matrix(matrix, h) for h in self.holes))
+
+    def placed(self, angle: float, x: float = 0.0, y: float = 0.0, mirrored: bool = False) -> "Shape":
+        return self.transformed(placement_matrix(angle, x, y, mirrored))
+
+    def translated(self, x: float, y: float) -> "Shape":
+        d = np.array([x, y], dtype=float)
+        return Shape(self.outer + d, tuple(h + d for h in self.holes))
+
+    def without_holes(self) -> "Shape":
+        return Shape(self.outer)
+
+
+#: an affine map as a 2x3 nested tuple ((a, b, tx), (c, d, ty))
+Matrix = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+def rotation_matrix(angle: float) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([[c, -s], [s, c]])
+
+
+def placement_matrix(angle: float, x: float, y: float, mirrored: bool = False, scale: float = 1.0) -> Matrix:
+    """Mirror (x -> -x) first when ``mirrored``, then scale, rotate by ``angle``, translate."""
+    c, s = math.cos(angle), math.sin(angle)
+    m = -1.0 if mirrored else 1.0
+    return ((c * m * scale, -s * scale, float(x)), (s * m * scale, c * scale, float(y)))
+
+
+def apply_matrix(matrix: Matrix, points: np.ndarray) -> np.ndarray:
+    (a, b, tx), (c, d, ty) = matrix
+    p = np.asarray(points, dtype=float)
+    return np.column_stack((a * p[:, 0] + b * p[:, 1] + tx, c * p[:, 0] + d * p[:, 1] + ty))
+
+
+def compose(outer: Matrix, inner: Matrix) -> Matrix:
+    """The matrix of ``outer(inner(p))``."""
+    A = np.array([list(outer[0]), list(outer[1]), [0.0, 0.0, 1.0]])
+    B = np.array([list(inner[0]), list(inner[1]), [0.0, 0.0, 1.0]])
+    C = A @ B
+    return (tuple(float(v) for v in C[0]), tuple(float(v) for v in C[1]))  # type: ignore[return-value]
+
+
+def invert(matrix: Matrix) -> Matrix:
+    A = np.array([list(matrix[0]), list(matrix[1]), [0.0, 0.0, 1.0]])
+    C = np.linalg.inv(A)
+    return (tuple(float(v) for v in C[0]), tuple(float(v) for v in C[1]))  # type: ignore[return-value]

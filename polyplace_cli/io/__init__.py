@@ -1,0 +1,1 @@
+"""File formats at the edge: DXF, SVG and JSON <-> the model."""

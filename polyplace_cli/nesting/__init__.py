@@ -1,0 +1,1 @@
+"""Nesting: the seed's extreme-placement heuristic and the search over it."""

@@ -1,0 +1,10 @@
+"""The free placement space of a part (Avnaim & Boissonnat 1989).
+
+The solver answers one question: where can this part go? It knows nothing
+of files, terminals or nesting.
+"""
+
+from .types import *  # noqa: F401,F403
+from .types import __all__ as _types_all
+
+__all__ = list(_types_all)

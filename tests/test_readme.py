@@ -1,0 +1,12 @@
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_ci_runs_the_readme_test_command():
+    readme = ROOT.joinpath("README.md").read_text().splitlines()
+    assert readme[0].startswith("# polyplace")
+    block = readme[readme.index("```sh") + 1: readme.index("```sh") + 3]
+    assert "polyplace" in block[0] and "samples/" in block[0]
+    assert "pytest" in block[1]
+    assert "README.md" in ROOT.joinpath(".ci/run").read_text()
