@@ -1,0 +1,374 @@
+"""Exact test oracles: polygon overlap, area and distance in rational arithmetic.
+
+Everything here is computed with :class:`fractions.Fraction` (floats are
+converted exactly, ``Fraction(0.1)`` is the double nearest 0.1), so the
+answers are the truth for the coordinates given, with no tolerance at all.
+They are slow (pure Python) and meant as the referee for tests of the float
+code: the checker, the solver, the nesting.
+
+Shapes
+    A *shape* is a polygon with holes given as any of: a shapely ``Polygon``,
+    a ``polyplace_cli.geometry.Shape``, a ``(outer, holes)`` pair, or a bare
+    outer ring. Rings are sequences of ``(x, y)``; a repeated closing vertex
+    is dropped. Shapes must be valid (simple rings, holes inside the outer
+    ring and apart from each other); :func:`exact_shape` orients the outer
+    ring counter-clockwise and holes clockwise, so the interior is always on
+    the *left* of every directed edge.
+
+Glossary
+    proper crossing
+        two segments whose relative interiors meet in exactly one point, each
+        passing from one side of the other to the other side.
+    piece
+        a maximal sub-segment of an edge of A that no edge of B meets in its
+        relative interior (edges are split at every crossing, touching point
+        and end of a collinear overlap). A piece lies wholly inside B, wholly
+        outside B, or on B's boundary, so testing its midpoint classifies it.
+    overlap
+        the interiors of A and B meet (in a set of positive area). Touching
+        along edges or at points, collinear shared edges with A and B on
+        opposite sides, and a part inside another part's hole, are not
+        overlaps.
+
+The intersection of the interiors is bounded by the pieces of A inside B,
+the pieces of B inside A, and the shared pieces where A and B lie on the same
+side (edges of the same direction). :func:`overlap_area` sums Green's
+formula over exactly those pieces; :func:`overlaps` stops at the first one.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+from typing import Iterable, Sequence
+
+__all__ = [
+    "ExactShape",
+    "exact_shape",
+    "orient",
+    "segments_cross_properly",
+    "point_in_shape",
+    "overlaps",
+    "overlap_area",
+    "overlap_pieces",
+    "overlap_perimeter",
+    "overlap_depth",
+    "distance_sq",
+    "covers",
+]
+
+Point = tuple[Fraction, Fraction]
+Ring = list[Point]
+#: a shape as rings with the interior on the left: outer first, then holes
+ExactShape = list[Ring]
+
+
+# -- conversion ---------------------------------------------------------------
+
+def _fr(v) -> Fraction:
+    if isinstance(v, Fraction):
+        return v
+    if isinstance(v, int):
+        return Fraction(v)
+    f = float(v)
+    if not math.isfinite(f):
+        raise ValueError(f"coordinate {v!r} is not finite")
+    return Fraction(f)
+
+
+def _ring(points: Iterable[Sequence]) -> Ring:
+    ring = [(_fr(p[0]), _fr(p[1])) for p in points]
+    if len(ring) > 1 and ring[0] == ring[-1]:
+        ring = ring[:-1]
+    # drop repeated consecutive vertices: they make zero-length edges
+    out: Ring = []
+    for p in ring:
+        if not out or out[-1] != p:
+            out.append(p)
+    if len(out) > 1 and out[0] == out[-1]:
+        out.pop()
+    if len(out) < 3:
+        raise ValueError(f"a ring needs at least 3 distinct vertices, got {out}")
+    return out
+
+
+def _twice_area(ring: Ring) -> Fraction:
+    s = Fraction(0)
+    n = len(ring)
+    for i in range(n):
+        x0, y0 = ring[i]
+        x1, y1 = ring[(i + 1) % n]
+        s += x0 * y1 - x1 * y0
+    return s
+
+
+def _oriented(ring: Ring, ccw: bool) -> Ring:
+    a = _twice_area(ring)
+    if a == 0:
+        raise ValueError("a ring of zero area")
+    return ring if (a > 0) == ccw else ring[::-1]
+
+
+def exact_shape(shape) -> ExactShape:
+    """Rings of ``shape`` in Fractions: outer counter-clockwise, holes clockwise."""
+    if isinstance(shape, list) and shape and isinstance(shape[0], list) and shape[0] and \
+            isinstance(shape[0][0], tuple) and isinstance(shape[0][0][0], Fraction):
+        return shape  # already exact (and oriented by us)
+    if hasattr(shape, "exterior"):  # shapely Polygon
+        outer, holes = list(shape.exterior.coords), [list(r.coords) for r in shape.interiors]
+    elif hasattr(shape, "outer") and hasattr(shape, "holes"):  # polyplace Shape
+        outer, holes = shape.outer.tolist(), [h.tolist() for h in shape.holes]
+    elif isinstance(shape, tuple) and len(shape) == 2 and not _is_point(shape[0]):
+        outer, holes = shape
+    else:
+        outer, holes = shape, []
+    return [_oriented(_ring(outer), True)] + [_oriented(_ring(h), False) for h in holes]
+
+
+def _is_point(v) -> bool:
+    return len(v) == 2 and not hasattr(v[0], "__len__")
+
+
+def _edges(shape: ExactShape):
+    for ring in shape:
+        n = len(ring)
+        for i in range(n):
+            yield ring[i], ring[(i + 1) % n]
+
+
+# -- predicates ---------------------------------------------------------------
+
+def orient(a: Point, b: Point, c: Point) -> int:
+    """Sign of the turn a -> b -> c: +1 left (counter-clockwise), -1 right, 0 collinear."""
+    d = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    return (d > 0) - (d < 0)
+
+
+def _on_segment(p: Point, a: Point, b: Point) -> bool:
+    """``p`` on the closed segment ab (exact)."""
+    if orient(a, b, p) != 0:
+        return False
+    return min(a[0], b[0]) <= p[0] <= max(a[0], b[0]) and min(a[1], b[1]) <= p[1] <= max(a[1], b[1])
+
+
+def segments_cross_properly(p1, p2, q1, q2) -> bool:
+    """The relative interiors of p1p2 and q1q2 meet in one point, the segments crossing."""
+    p1, p2, q1, q2 = ((_fr(p[0]), _fr(p[1])) for p in (p1, p2, q1, q2))
+    o1, o2 = orient(p1, p2, q1), orient(p1, p2, q2)
+    o3, o4 = orient(q1, q2, p1), orient(q1, q2, p2)
+    return o1 * o2 < 0 and o3 * o4 < 0
+
+
+def point_in_shape(p, shape) -> int:
+    """+1 strictly inside, 0 on the boundary, -1 outside (even-odd over all rings)."""
+    shape = exact_shape(shape)
+    p = (_fr(p[0]), _fr(p[1]))
+    px, py = p
+    inside = False
+    for a, b in _edges(shape):
+        (ax, ay), (bx, by) = a, b
+        if (ay > py) == (by > py) and not (ay == py or by == py):
+            continue  # the edge is wholly above or below: neither on it nor crossed
+        if _on_segment(p, a, b):
+            return 0
+        if (ay > py) != (by > py):  # half-open rule: each vertex counted once
+            # x of the edge at height py, compared without dividing
+            t = (px - ax) * (by - ay) - (bx - ax) * (py - ay)
+            if (t < 0) == (by > ay):
+                inside = not inside
+    return 1 if inside else -1
+
+
+# -- pieces -------------------------------------------------------------------
+
+def _split_params(a: Point, b: Point, other: ExactShape) -> list[Fraction]:
+    """Parameters in (0, 1) where edges of ``other`` meet segment ab, sorted."""
+    ax, ay = a
+    dx, dy = b[0] - ax, b[1] - ay
+    len2 = dx * dx + dy * dy
+    lo_x, hi_x = min(ax, b[0]), max(ax, b[0])
+    lo_y, hi_y = min(ay, b[1]), max(ay, b[1])
+    ts: set[Fraction] = set()
+    for c, d in _edges(other):
+        if max(c[0], d[0]) < lo_x or min(c[0], d[0]) > hi_x or \
+                max(c[1], d[1]) < lo_y or min(c[1], d[1]) > hi_y:
+            continue
+        o1, o2 = orient(a, b, c), orient(a, b, d)
+        if o1 == 0 and o2 == 0:
+            # collinear: the ends of the overlap split ab
+            for q in (c, d):
+                t = ((q[0] - ax) * dx + (q[1] - ay) * dy) / len2
+                if 0 < t < 1:
+                    ts.add(t)
+            continue
+        if o1 * o2 > 0:
+            continue
+        o3, o4 = orient(c, d, a), orient(c, d, b)
+        if o3 * o4 > 0:
+            continue
+        # the lines meet in one point, on both closed segments
+        ex, ey = d[0] - c[0], d[1] - c[1]
+        den = dx * ey - dy * ex
+        t = ((c[0] - ax) * ey - (c[1] - ay) * ex) / den
+        if 0 < t < 1:
+            ts.add(t)
+    return sorted(ts)
+
+
+def _side_of_piece(m: Point, direction: Point, other: ExactShape) -> str:
+    """Where the piece with midpoint ``m`` lies against ``other``.
+
+    "in" (interior), "out", "same" (on an edge of ``other`` of the same
+    direction: both interiors on its left) or "opposite".
+    """
+    mx, my = m
+    for c, d in _edges(other):
+        if mx < c[0] and mx < d[0] or mx > c[0] and mx > d[0] or \
+                my < c[1] and my < d[1] or my > c[1] and my > d[1]:
+            continue
+        if orient(c, d, m) == 0:
+            ex, ey = d[0] - c[0], d[1] - c[1]
+            if (ex * direction[1] - ey * direction[0]) == 0:  # parallel: the piece lies on this edge
+                return "same" if ex * direction[0] + ey * direction[1] > 0 else "opposite"
+    where = point_in_shape(m, other)
+    if where == 0:  # on a vertex of other yet not along an edge: impossible for a midpoint
+        raise AssertionError(f"piece midpoint {m} on the boundary but on no parallel edge")
+    return "in" if where > 0 else "out"
+
+
+def _pieces(a: ExactShape, b: ExactShape):
+    """Every piece of A's edges with its side against B: (p, q, side)."""
+    for p, q in _edges(a):
+        ts = [Fraction(0), *_split_params(p, q, b), Fraction(1)]
+        d = (q[0] - p[0], q[1] - p[1])
+        for t0, t1 in zip(ts, ts[1:]):
+            s = (p[0] + t0 * d[0], p[1] + t0 * d[1])
+            e = (p[0] + t1 * d[0], p[1] + t1 * d[1])
+            m = ((s[0] + e[0]) / 2, (s[1] + e[1]) / 2)
+            yield s, e, _side_of_piece(m, d, b)
+
+
+def _bbox(shape: ExactShape):
+    xs = [p[0] for p in shape[0]]
+    ys = [p[1] for p in shape[0]]
+    return min(xs), min(ys), max(xs), max(ys)
+
+
+def _boxes_apart(a: ExactShape, b: ExactShape) -> bool:
+    ax0, ay0, ax1, ay1 = _bbox(a)
+    bx0, by0, bx1, by1 = _bbox(b)
+    return ax1 <= bx0 or bx1 <= ax0 or ay1 <= by0 or by1 <= ay0
+
+
+def overlap_pieces(a, b) -> list[tuple[Point, Point]]:
+    """The boundary of int(A) ∩ int(B) as directed segments (interior on the left)."""
+    a, b = exact_shape(a), exact_shape(b)
+    if _boxes_apart(a, b):
+        return []
+    out = [(s, e) for s, e, side in _pieces(a, b) if side in ("in", "same")]
+    out += [(s, e) for s, e, side in _pieces(b, a) if side == "in"]
+    return out
+
+
+def overlaps(a, b) -> bool:
+    """The interiors of A and B meet (exact; touching is not overlapping)."""
+    a, b = exact_shape(a), exact_shape(b)
+    if _boxes_apart(a, b):
+        return False
+    for _s, _e, side in _pieces(a, b):
+        if side in ("in", "same"):
+            return True
+    for _s, _e, side in _pieces(b, a):
+        if side == "in":
+            return True
+    return False
+
+
+def overlap_area(a, b) -> Fraction:
+    """The exact area of int(A) ∩ int(B) (Green's formula over its boundary pieces)."""
+    s = Fraction(0)
+    for (x0, y0), (x1, y1) in overlap_pieces(a, b):
+        s += x0 * y1 - x1 * y0
+    return s / 2
+
+
+def overlap_perimeter(a, b) -> float:
+    """The length of the boundary of int(A) ∩ int(B) (float: lengths are square roots)."""
+    return sum(math.hypot(float(e[0] - s[0]), float(e[1] - s[1])) for s, e in overlap_pieces(a, b))
+
+
+def overlap_depth(a, b) -> float:
+    """Depth of the overlap, ``2 · area / perimeter`` of int(A) ∩ int(B), 0 when none.
+
+    The same quantity ``polyplace check`` calls depth (there per connected
+    piece of the overlap; here over the whole of it, a weighted mean of the
+    pieces' depths, so never more than the deepest piece's).
+    """
+    pieces = overlap_pieces(a, b)
+    if not pieces:
+        return 0.0
+    area = Fraction(0)
+    for (x0, y0), (x1, y1) in pieces:
+        area += x0 * y1 - x1 * y0
+    area /= 2
+    per = sum(math.hypot(float(e[0] - s[0]), float(e[1] - s[1])) for s, e in pieces)
+    return 2.0 * float(area) / per if per > 0 else 0.0
+
+
+# -- distance -----------------------------------------------------------------
+
+def _point_segment_dist_sq(p: Point, a: Point, b: Point) -> Fraction:
+    dx, dy = b[0] - a[0], b[1] - a[1]
+    len2 = dx * dx + dy * dy
+    t = ((p[0] - a[0]) * dx + (p[1] - a[1]) * dy) / len2
+    t = min(max(t, Fraction(0)), Fraction(1))
+    qx, qy = a[0] + t * dx - p[0], a[1] + t * dy - p[1]
+    return qx * qx + qy * qy
+
+
+def _segments_meet(p1, p2, q1, q2) -> bool:
+    o1, o2 = orient(p1, p2, q1), orient(p1, p2, q2)
+    o3, o4 = orient(q1, q2, p1), orient(q1, q2, p2)
+    if o1 * o2 < 0 and o3 * o4 < 0:
+        return True
+    return _on_segment(q1, p1, p2) or _on_segment(q2, p1, p2) or \
+        _on_segment(p1, q1, q2) or _on_segment(p2, q1, q2)
+
+
+def distance_sq(a, b) -> Fraction:
+    """The exact squared distance between the closed regions A and B.
+
+    0 when they touch or overlap, or one lies inside the other (not in a hole
+    of it); otherwise the least squared distance between their edges, which
+    for a part inside another's hole is the distance to the hole's boundary.
+    """
+    a, b = exact_shape(a), exact_shape(b)
+    if point_in_shape(a[0][0], b) >= 0 or point_in_shape(b[0][0], a) >= 0:
+        return Fraction(0)
+    best: Fraction | None = None
+    for p1, p2 in _edges(a):
+        for q1, q2 in _edges(b):
+            if _segments_meet(p1, p2, q1, q2):
+                return Fraction(0)
+            d = min(_point_segment_dist_sq(p1, q1, q2), _point_segment_dist_sq(p2, q1, q2),
+                    _point_segment_dist_sq(q1, p1, p2), _point_segment_dist_sq(q2, p1, p2))
+            if best is None or d < best:
+                best = d
+    return best if best is not None else Fraction(0)
+
+
+def covers(container, shape) -> bool:
+    """``shape`` lies in the closed region ``container`` (no part of it outside, exact).
+
+    True exactly when int(shape) \\ container has no area: every piece of
+    shape's boundary is inside or on container's boundary with the same
+    side, and container's boundary nowhere enters shape's interior.
+    """
+    c, s = exact_shape(container), exact_shape(shape)
+    for _p, _q, side in _pieces(s, c):
+        if side in ("out", "opposite"):
+            return False
+    for _p, _q, side in _pieces(c, s):
+        if side == "in":
+            return False
+    return True
