@@ -1,0 +1,131 @@
+"""Batch machinery that needs no nesting: names, invalid jobs, atomic writes, exit codes."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from polyplace_cli.batch import (BATCH_FILE, BatchReport, JobResult, Status, _folder_names, make_tasks,
+                                 run_batch, write_job_files)
+from polyplace_cli.cli import app
+from polyplace_cli.errors import InputError
+
+
+def test_folder_names_are_stems_made_unique():
+    paths = [Path("a/plate.toml"), Path("b/plate.toml"), Path("c/Plate.toml"), Path("d/my job.toml"),
+             Path("e/.hidden.toml")]
+    assert _folder_names(paths) == ["plate", "plate-2", "Plate-3", "my_job", "job.hidden"]
+
+
+@pytest.mark.parametrize(("statuses", "code"), [
+    pytest.param([], 0, id="no jobs"),
+    pytest.param(["ok", "ok"], 0, id="all placed"),
+    pytest.param(["ok", "unplaced"], 1, id="some unplaced"),
+    pytest.param(["unplaced", "invalid", "ok"], 2, id="invalid beats unplaced"),
+    pytest.param(["invalid", "error"], 3, id="internal error beats all"),
+])
+def test_exit_code_is_the_worst_job(tmp_path, statuses, code):
+    results = [JobResult(i, f"j{i}", f"j{i}.toml", Status(s)) for i, s in enumerate(statuses)]
+    report = BatchReport(results, tmp_path, 1, "local")
+    assert report.exit_code == code
+    assert report.to_json()["stats"]["exit_code"] == code
+
+
+def result_with(files: dict[str, bytes], name: str = "plate") -> JobResult:
+    return JobResult(0, name, "plate.toml", Status.OK, files=files)
+
+
+def test_job_files_replace_an_earlier_run_whole(tmp_path):
+    write_job_files(tmp_path, result_with({"layout.json": b"old", "sheet-2.dxf": b"old"}))
+    write_job_files(tmp_path, result_with({"layout.json": b"new", "sheet-1.dxf": b"new"}))
+    folder = tmp_path / "plate"
+    assert sorted(p.name for p in folder.iterdir()) == ["layout.json", "sheet-1.dxf"]
+    assert (folder / "layout.json").read_bytes() == b"new"
+    assert [p.name for p in tmp_path.iterdir()] == ["plate"], "no temporary folder left"
+
+
+def test_a_failed_write_keeps_the_earlier_run(tmp_path):
+    write_job_files(tmp_path, result_with({"layout.json": b"old"}))
+    # "x" as a file and as a folder cannot both be written: the write fails midway
+    with pytest.raises(OSError):
+        write_job_files(tmp_path, result_with({"layout.json": b"new", "x": b"1", "x/y": b"2"}))
+    assert (tmp_path / "plate" / "layout.json").read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["plate"], "no temporary folder left"
+
+
+def test_a_job_without_results_removes_stale_ones(tmp_path):
+    write_job_files(tmp_path, result_with({"layout.json": b"old"}))
+    write_job_files(tmp_path, JobResult(0, "plate", "plate.toml", Status.INVALID, message="bad"))
+    assert not (tmp_path / "plate").exists()
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("not ours")
+    write_job_files(tmp_path, JobResult(0, "mine", "mine.toml", Status.INVALID, message="bad"))
+    assert (tmp_path / "mine" / "notes.txt").exists(), "a folder without a layout.json is not ours to delete"
+
+
+BAD_JOB = '[sheet]\nsize = [100, 100]\n[[parts]]\nsource = "missing.dxf"\n'
+
+
+def test_invalid_jobs_are_reported_not_run(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(BAD_JOB)
+    tasks, invalid = make_tasks([bad, tmp_path / "absent.toml"])
+    assert tasks == []
+    assert [r.status for r in invalid] == [Status.INVALID, Status.INVALID]
+    assert invalid[0].message.startswith(f"{bad}:4: parts[1].source: no such file")
+    assert "no such job file" in invalid[1].message
+
+
+def test_a_batch_of_invalid_jobs_writes_its_summary(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(BAD_JOB)
+    seen = []
+    report = run_batch([bad], tmp_path / "out", progress=lambda r, done, total: seen.append((r.name, done, total)))
+    assert report.exit_code == 2 and seen == [("bad", 1, 1)]
+    summary = json.loads((tmp_path / "out" / BATCH_FILE).read_text())
+    assert summary["format"] == "polyplace.batch"
+    (entry,) = summary["jobs"]
+    assert entry["status"] == "invalid" and entry["out"] is None and "parts[1].source" in entry["message"]
+    assert summary["stats"] == {"jobs": 1, "ok": 0, "unplaced": 0, "invalid": 1, "error": 0, "exit_code": 2}
+
+
+def test_batch_arguments_are_checked(tmp_path):
+    with pytest.raises(InputError, match="at least one job"):
+        run_batch([], tmp_path)
+    with pytest.raises(InputError, match="--workers"):
+        run_batch([tmp_path / "x.toml"], tmp_path, workers=0)
+
+
+def test_cli_reports_invalid_jobs_with_exit_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(BAD_JOB)
+    result = CliRunner().invoke(app, ["batch", str(bad), "--out", str(tmp_path / "out"), "--json"])
+    assert result.exit_code == 2, result.output
+    assert json.loads(result.stdout)["jobs"][0]["status"] == "invalid"
+    assert "[1/1] bad: invalid: " in result.stderr
+    assert "Traceback" not in result.output
+
+
+def test_scheduler_without_dask_says_how_to_install(tmp_path, monkeypatch):
+    from polyplace_cli.distributed import require_dask
+
+    monkeypatch.setitem(sys.modules, "dask.distributed", None)
+    with pytest.raises(InputError, match=r"pip install 'polyplace\[distributed\]'"):
+        require_dask()
+
+
+def test_unreachable_scheduler_is_an_input_error(tmp_path, monkeypatch):
+    pytest.importorskip("dask.distributed")
+    import polyplace_cli.distributed as dist
+
+    (tmp_path / "part.dxf").write_text("")
+    job = tmp_path / "job.toml"
+    job.write_text('[sheet]\nsize = [100, 100]\n[[parts]]\nsource = "part.dxf"\n')
+
+    monkeypatch.setattr(dist, "CONNECT_TIMEOUT", 1)
+    with pytest.raises(InputError, match="cannot reach a Dask scheduler"):
+        run_batch([job], tmp_path / "out", scheduler="tcp://127.0.0.1:9")
