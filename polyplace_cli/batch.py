@@ -164,17 +164,20 @@ def _folder_names(paths: list[Path]) -> list[str]:
     return names
 
 
-def make_tasks(paths: Iterable[str | Path], *, send_inputs: bool = False) -> tuple[list[Task], list[JobResult]]:
+def make_tasks(paths: Iterable[str | Path], out: str | Path, *,
+               send_inputs: bool = False) -> tuple[list[Task], list[JobResult]]:
     """Load every job file: tasks for the valid ones, INVALID results for the rest.
 
-    With ``send_inputs`` each task carries the bytes of the files its job reads.
+    Each job's layout will name its files relative to ``out/<job>/``, where
+    it is written (so ``polyplace check`` finds them). With ``send_inputs``
+    each task carries the bytes of the files its job reads.
     """
     paths = [Path(p) for p in paths]
     tasks: list[Task] = []
     invalid: list[JobResult] = []
     for index, (path, name) in enumerate(zip(paths, _folder_names(paths))):
         try:
-            job = load_job(path)
+            job = load_job(path).for_output(Path(out) / name)
             inputs = {f: f.read_bytes() for f in job.input_files()} if send_inputs else None
         except InputError as err:
             invalid.append(JobResult(index, name, str(path), Status.INVALID, message=str(err), attempts=0))
@@ -334,7 +337,7 @@ def run_batch(
         raise InputError("batch: give at least one job file")
     if workers is not None and workers < 1:
         raise InputError(f"--workers: expected a whole number ≥ 1, got {workers}")
-    tasks, invalid = make_tasks(jobs, send_inputs=scheduler is not None)
+    tasks, invalid = make_tasks(jobs, out, send_inputs=scheduler is not None)
     total = len(tasks) + len(invalid)
     results: dict[int, JobResult] = {}
     report = BatchReport([], out, 0, scheduler or "local")

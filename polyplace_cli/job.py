@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
 import re
 import tomllib
 from dataclasses import dataclass, field, fields, replace
@@ -126,12 +127,14 @@ class SheetSpec:
     ``source`` is as written in the job (a path, or a ``WxH`` / ``strip:H``
     spec); ``path`` is the file or folder it names, resolved against the
     job's folder, or ``None`` for a spec, a ``size`` or a ``strip_height``.
+    ``label`` is how layouts name the file (see :meth:`Job.for_output`).
     """
 
     source: str
     path: Path | None = None
     count: int | None = None
     line: int | None = None
+    label: str | None = None
 
     def to_sheets(self, job: "Job") -> list[Sheet]:
         if self.path is None:
@@ -145,7 +148,8 @@ class SheetSpec:
                 sheets = list(io.read_sheets(self.path))
             except InputError as err:
                 raise JobError(f"{job.where(self.line)}: sheet {self.source!r}: {err}") from None
-            sheets = [s.with_changes(source=_relabel(s.source, self.path, self.source)) for s in sheets]
+            label = self.label or self.source
+            sheets = [s.with_changes(source=_relabel(s.source, self.path, label)) for s in sheets]
         if self.count is not None:
             sheets = [s.with_changes(count=self.count) for s in sheets]
         return sheets
@@ -156,7 +160,8 @@ class PartSpec:
     """One ``[[parts]]`` table: a file or folder and its per-part settings.
 
     ``rotations`` and ``mirror`` are ``None`` when the table leaves them to
-    ``[options]``.
+    ``[options]``. ``label`` is how layouts name the file (see
+    :meth:`Job.for_output`).
     """
 
     source: str
@@ -165,6 +170,7 @@ class PartSpec:
     rotations: Rotations | None = None
     mirror: bool | None = None
     line: int | None = None
+    label: str | None = None
 
     def files(self) -> list[Path]:
         """The part files this table names: the file, or a folder's files in sorted order."""
@@ -192,17 +198,18 @@ class PartSpec:
         return parts
 
     def _source_of(self, file: Path) -> str:
-        """``file`` as the job names it: the source itself, or source/name for a folder."""
+        """``file`` as layouts name it: the label itself, or label/name for a folder."""
+        label = self.label or self.source
         if file == self.path:
-            return self.source
-        return f"{self.source.rstrip('/')}/{file.name}"
+            return label
+        return f"{label.rstrip('/')}/{file.name}"
 
 
 def _relabel(read_source: str, path: Path, written: str) -> str:
-    """The reader's source string with the file's path replaced by the job's spelling.
+    """The reader's source string with the file's path replaced by ``written``.
 
-    Layouts then name files as the job does, whatever folder the job was run
-    from (or copied to, on a worker), so two runs give the same bytes.
+    Layouts then name files the same whatever folder the job was read from
+    (or copied to, on a worker), so two runs give the same bytes.
     """
     for spelling in (str(path), path.as_posix()):
         if read_source.startswith(spelling):
@@ -282,6 +289,31 @@ class Job:
             except _Invalid as err:
                 raise InputError(f"--{key.replace('_', '-')}: {err}") from None
         return replace(self, options=self.options.with_changes(**changes), out=out)
+
+    def for_output(self, folder: str | Path) -> "Job":
+        """This job with layouts naming its files relative to ``folder``.
+
+        ``polyplace check`` finds a layout's sources relative to the
+        layout's folder, so a job whose results go to ``folder`` should name
+        its files from there (``../../parts/bracket.dxf``). Where no relative
+        path exists (another drive), the absolute path is used.
+        """
+        base = Path(folder).resolve()
+
+        def label(p: Path | None) -> str | None:
+            if p is None:
+                return None
+            target = p.resolve()
+            try:
+                return Path(os.path.relpath(target, base)).as_posix()
+            except ValueError:
+                return target.as_posix()
+
+        return replace(
+            self,
+            sheets=tuple(replace(s, label=label(s.path)) for s in self.sheets),
+            parts=tuple(replace(p, label=label(p.path)) for p in self.parts),
+        )
 
     def rebased(self, files: dict[Path, Path]) -> "Job":
         """The same job reading copies of its inputs: ``files`` maps each

@@ -73,7 +73,7 @@ BAD_JOB = '[sheet]\nsize = [100, 100]\n[[parts]]\nsource = "missing.dxf"\n'
 def test_invalid_jobs_are_reported_not_run(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(BAD_JOB)
-    tasks, invalid = make_tasks([bad, tmp_path / "absent.toml"])
+    tasks, invalid = make_tasks([bad, tmp_path / "absent.toml"], tmp_path / "out")
     assert tasks == []
     assert [r.status for r in invalid] == [Status.INVALID, Status.INVALID]
     assert invalid[0].message.startswith(f"{bad}:4: parts[1].source: no such file")
