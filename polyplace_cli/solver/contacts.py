@@ -1,0 +1,204 @@
+"""Edges, contacts and contact segments at a fixed angle (ALGORITHM.md §2, paper §2).
+
+Orientation convention used by the whole solver: every edge of the part has
+the part's material on its left (outer ring counter-clockwise, holes
+clockwise); every edge of the obstacle set has the *free side* on its left
+(the container's rings as they are, the placed parts' rings reversed). With
+that, a contact is worth computing only where the part lies locally on the
+obstacle edge's free side (the "direction between" test of reduced
+convolutions); the rest cannot bound the free space and are pruned.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import Shape, rotation_matrix
+from .types import ObstacleSet
+
+__all__ = ["PartEdges", "ObstacleEdges", "ContactSegments", "part_edges", "obstacle_edges", "contact_segments"]
+
+#: relative slack of the orientation tests: keeping a redundant contact is
+#: harmless, pruning a needed one is not, so degenerate (collinear) cases stay
+_CROSS_SLACK = 1e-9
+
+
+def _dedupe(ring: np.ndarray, eps: float) -> np.ndarray:
+    """Drop repeated consecutive vertices (they make zero-length edges)."""
+    if len(ring) < 2:
+        return ring
+    nxt = np.roll(ring, -1, axis=0)
+    keep = np.hypot(*(nxt - ring).T) > eps
+    if not keep.any():
+        return ring[:1]
+    return ring[keep]
+
+
+@dataclass(frozen=True, eq=False)
+class PartEdges:
+    """The rotated part: vertex i of ring r goes to edge i (from vertex i to i+1)."""
+
+    start: np.ndarray  # (m, 2) vertex I_j, also the start of edge j
+    end: np.ndarray  # (m, 2) vertex I_{j+1}
+    prev: np.ndarray  # (m, 2) vertex I_{j-1}
+    ring: np.ndarray  # (m,) ring number (0 = outer)
+    index: np.ndarray  # (m,) index of the vertex in its ring (as given, before de-duplication)
+
+    @property
+    def count(self) -> int:
+        return len(self.start)
+
+
+@dataclass(frozen=True, eq=False)
+class ObstacleEdges:
+    """Obstacle edges oriented with the free side on the left."""
+
+    start: np.ndarray  # (n, 2)
+    end: np.ndarray  # (n, 2)
+    prev: np.ndarray  # (n, 2) the vertex before ``start`` in traversal order
+    ring: np.ndarray  # (n,) ring number in ObstacleSet.rings
+    index: np.ndarray  # (n,) original index of the edge's first vertex in its ring
+    start_index: np.ndarray  # (n,) original index of the vertex ``start``
+    end_index: np.ndarray  # (n,) original index of the vertex ``end``
+
+    @property
+    def count(self) -> int:
+        return len(self.start)
+
+
+def part_edges(part: Shape, angle: float, eps: float) -> PartEdges:
+    R = rotation_matrix(angle)
+    starts, ends, prevs, rings, idx = [], [], [], [], []
+    for r, ring in enumerate(part.rings):
+        keep_idx = np.arange(len(ring))
+        nxt = np.roll(ring, -1, axis=0)
+        keep = np.hypot(*(nxt - ring).T) > eps
+        ring = ring[keep]
+        keep_idx = keep_idx[keep]
+        if len(ring) < 3:
+            continue
+        pts = ring @ R.T
+        starts.append(pts)
+        ends.append(np.roll(pts, -1, axis=0))
+        prevs.append(np.roll(pts, 1, axis=0))
+        rings.append(np.full(len(pts), r))
+        idx.append(keep_idx)
+    return PartEdges(
+        np.concatenate(starts), np.concatenate(ends), np.concatenate(prevs),
+        np.concatenate(rings), np.concatenate(idx),
+    )
+
+
+def obstacle_edges(obstacles: ObstacleSet, eps: float) -> ObstacleEdges:
+    n_container = len(obstacles.container.rings) if obstacles.container is not None else 0
+    starts, ends, prevs, rings, idx, sidx, eidx = [], [], [], [], [], [], []
+    for r, ring in enumerate(obstacles.rings):
+        orig = np.arange(len(ring))
+        nxt = np.roll(ring, -1, axis=0)
+        keep = np.hypot(*(nxt - ring).T) > eps
+        ring = ring[keep]
+        orig = orig[keep]
+        if len(ring) < 3:
+            continue
+        if r < n_container:
+            s, e, p = ring, np.roll(ring, -1, axis=0), np.roll(ring, 1, axis=0)
+            si, ei = orig, np.roll(orig, -1)
+            ix = orig
+        else:
+            # reversed traversal: edge i (v_i -> v_{i+1}) is walked v_{i+1} -> v_i
+            s, e = np.roll(ring, -1, axis=0), ring
+            p = np.roll(ring, -2, axis=0)
+            si, ei = np.roll(orig, -1), orig
+            ix = orig
+        starts.append(s)
+        ends.append(e)
+        prevs.append(p)
+        rings.append(np.full(len(s), r))
+        idx.append(ix)
+        sidx.append(si)
+        eidx.append(ei)
+    if not starts:
+        z = np.zeros((0, 2))
+        zi = np.zeros(0, dtype=int)
+        return ObstacleEdges(z, z, z, zi, zi, zi, zi)
+    return ObstacleEdges(*(np.concatenate(a) for a in (starts, ends, prevs, rings, idx, sidx, eidx)))
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+def _geq0(c: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``cross >= 0`` with a slack relative to the two vectors' lengths."""
+    scale = np.hypot(a[..., 0], a[..., 1]) * np.hypot(b[..., 0], b[..., 1])
+    return c >= -_CROSS_SLACK * scale
+
+
+@dataclass(frozen=True, eq=False)
+class ContactSegments:
+    """Contact segments ``[a, b]`` of the translations realizing each contact.
+
+    ``kind`` 0 = vertex-edge (part vertex ``pj`` on obstacle edge ``ek``),
+    1 = edge-vertex (obstacle vertex ``ek`` - the start of obstacle edge
+    ``ek`` - on part edge ``pj``).
+    """
+
+    a: np.ndarray  # (c, 2)
+    b: np.ndarray  # (c, 2)
+    kind: np.ndarray  # (c,) 0 or 1
+    pj: np.ndarray  # (c,) part vertex / edge number in PartEdges
+    ek: np.ndarray  # (c,) obstacle edge number in ObstacleEdges (EV: its start vertex)
+
+    @property
+    def count(self) -> int:
+        return len(self.a)
+
+    def take(self, sel) -> "ContactSegments":
+        return ContactSegments(self.a[sel], self.b[sel], self.kind[sel], self.pj[sel], self.ek[sel])
+
+
+def contact_segments(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
+    """Every contact that can bound the free space, with its contact segment."""
+    if P.count == 0 or E.count == 0:
+        z = np.zeros((0, 2))
+        zi = np.zeros(0, dtype=int)
+        return ContactSegments(z, z, zi, zi, zi)
+    p_in = P.start - P.prev  # incoming direction at part vertex j
+    p_out = P.end - P.start  # outgoing direction = part edge j
+    e_dir = E.end - E.start  # obstacle edge k
+    e_in = E.start - E.prev  # incoming direction at obstacle vertex (start of edge k)
+
+    # vertex-edge: part vertex j convex, and edge k's direction between the part's edges at j
+    conv_p = _geq0(_cross(p_in, p_out), p_in, p_out)
+    d_e = e_dir[None, :, :]
+    c1 = _cross(d_e, p_out[:, None, :])
+    c2 = _cross(p_in[:, None, :], d_e)
+    ve = (
+        conv_p[:, None]
+        & _geq0(c1, d_e, p_out[:, None, :])
+        & _geq0(c2, p_in[:, None, :], d_e)
+    )
+    j_ve, k_ve = np.nonzero(ve)
+    a_ve = E.start[k_ve] - P.start[j_ve]
+    b_ve = E.end[k_ve] - P.start[j_ve]
+
+    # edge-vertex: obstacle vertex (free region reflex there = obstacle material convex),
+    # the obstacle material cone inside the closed right half-plane of part edge j
+    conv_e = _geq0(-_cross(e_in, e_dir), e_in, e_dir)
+    d_p = p_out[:, None, :]
+    c3 = -_cross(d_p, -e_in[None, :, :])
+    c4 = -_cross(d_p, e_dir[None, :, :])
+    ev = conv_e[None, :] & _geq0(c3, d_p, e_in[None, :, :]) & _geq0(c4, d_p, e_dir[None, :, :])
+    j_ev, k_ev = np.nonzero(ev)
+    a_ev = E.start[k_ev] - P.start[j_ev]
+    b_ev = E.start[k_ev] - P.end[j_ev]
+
+    return ContactSegments(
+        np.concatenate([a_ve, a_ev]),
+        np.concatenate([b_ve, b_ev]),
+        np.concatenate([np.zeros(len(j_ve), dtype=int), np.ones(len(j_ev), dtype=int)]),
+        np.concatenate([j_ve, j_ev]),
+        np.concatenate([k_ve, k_ev]),
+    )

@@ -1,0 +1,410 @@
+"""The free placement space at a fixed angle (ALGORITHM.md §4.1, paper §3.1 and §4.1).
+
+``R_θ(C) = S \\ ⋃ p_jk(θ)``: for every contact C its contact segment S minus
+the open forbidden parallelograms. The union of these contact regions is the
+boundary of the free space P_θ; their end points are the free double contacts.
+The free space is then assembled from them:
+
+- 2-D pieces: faces of the arrangement of the contact regions whose inside is
+  feasible (shapely nodes and polygonizes the regions we computed — it is an
+  assembler here, never the source of truth);
+- 1-D pieces: contact regions with no free room on either side (a part as
+  wide as a channel slides along them);
+- 0-D pieces: isolated free points (a part the size of a pocket).
+
+Locality (§6): only translations that keep the part's bounding box inside
+the container's can be feasible, so contact segments are clipped to that
+window first, and only parallelograms whose bounding box meets a contact
+segment's are ever paired with it (an STRtree query).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from ..geometry import Shape, Tolerance, rotation_matrix
+from .contacts import ContactSegments, ObstacleEdges, PartEdges, contact_segments, obstacle_edges, part_edges
+from .feasibility import AllowedRegion
+from .intervals import FreeIntervals, Parallelograms, candidate_pairs, free_intervals, next_in_ring, parallelograms
+from .types import Contact, ContactKind, FreeSegment, FreeSpaceSlice, FreeVertex, ObstacleSet, Region
+
+__all__ = ["FixedAngleSolver", "free_space", "bottom_left", "is_feasible"]
+
+#: free intervals shorter than this many tolerances are exact-fit points
+_POINT_TOLERANCES = 16.0
+
+
+@dataclass(eq=False)
+class _Pieces:
+    """The contact regions of one part at one angle."""
+
+    P: PartEdges
+    E: ObstacleEdges
+    C: ContactSegments
+    Q: Parallelograms
+    F: FreeIntervals
+    p0: np.ndarray  # (f, 2)
+    p1: np.ndarray  # (f, 2)
+
+
+def _weld(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Snap points closer than ``cell`` to one representative (the first seen).
+
+    Returns the snapped points and each point's cluster number.
+    """
+    keys = np.floor(points / cell).astype(np.int64)
+    table: dict[tuple[int, int], list[int]] = {}
+    reps: list[int] = []
+    label = np.empty(len(points), dtype=np.int64)
+    for i, (kx, ky) in enumerate(keys.tolist()):
+        found = -1
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for r in table.get((kx + dx, ky + dy), ()):
+                    if abs(points[reps[r], 0] - points[i, 0]) <= cell and abs(points[reps[r], 1] - points[i, 1]) <= cell:
+                        found = r
+                        break
+                if found >= 0:
+                    break
+            if found >= 0:
+                break
+        if found < 0:
+            found = len(reps)
+            reps.append(i)
+            table.setdefault((kx, ky), []).append(found)
+        label[i] = found
+    return points[np.array(reps, dtype=np.int64)[label]], label
+
+
+def _contact_key(c: Contact):
+    return (c.kind.value, c.part_ring, c.part_index, c.obstacle_ring, c.obstacle_index)
+
+
+def _in_window(C: ContactSegments, lo: np.ndarray, hi: np.ndarray) -> ContactSegments:
+    """The contact segments whose bounding box meets the window [lo, hi] (not clipped:
+    their ends stay exact double contacts)."""
+    ok = np.all(np.maximum(C.a, C.b) >= lo, axis=1) & np.all(np.minimum(C.a, C.b) <= hi, axis=1)
+    return C.take(ok)
+
+
+class FixedAngleSolver:
+    """Free space queries of parts against one obstacle set (prepared once)."""
+
+    def __init__(self, obstacles: ObstacleSet, tol: Tolerance):
+        self.obstacles = obstacles
+        self.tol = tol
+        self.E = obstacle_edges(obstacles, tol.position)
+        self.allowed = AllowedRegion(obstacles, tol)
+        self._E_next = next_in_ring(self.E.ring)
+
+    # -- contact regions ------------------------------------------------------
+    def _window(self, P: PartEdges) -> tuple[np.ndarray, np.ndarray] | None:
+        c = self.obstacles.container
+        if c is None:
+            return None
+        pts = np.concatenate([P.start])
+        plo, phi = pts.min(axis=0), pts.max(axis=0)
+        clo = c.outer.min(axis=0)
+        chi = c.outer.max(axis=0)
+        slack = 2 * self.tol.position
+        return clo - plo - slack, chi - phi + slack
+
+    def pieces(self, part: Shape, angle: float, window=None) -> _Pieces | None:
+        tol = self.tol.position
+        P = part_edges(part, angle, tol)
+        C = contact_segments(P, self.E)
+        win = self._window(P)
+        if win is not None:
+            lo, hi = win
+            if np.any(lo > hi):
+                return None
+            if window is not None:
+                lo = np.maximum(lo, window[0])
+                hi = np.minimum(hi, window[1])
+            C = _in_window(C, lo, hi)
+        Q = parallelograms(P, self.E, tol)
+        if win is not None:
+            keep = np.all(Q.hi >= lo, axis=1) & np.all(Q.lo <= hi, axis=1)
+            Q = Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
+        F = free_intervals(C, Q, tol)
+        a = C.a[F.contact]
+        d = C.b[F.contact] - a
+        return _Pieces(P, self.E, C, Q, F, a + F.x0[:, None] * d, a + F.x1[:, None] * d)
+
+    # -- naming contacts -----------------------------------------------------
+    def _contact(self, pc: _Pieces, c: int) -> Contact:
+        P, E, C = pc.P, pc.E, pc.C
+        j, k = int(C.pj[c]), int(C.ek[c])
+        if C.kind[c] == 0:
+            return Contact(ContactKind.VERTEX_EDGE, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(E.index[k]))
+        return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(E.start_index[k]))
+
+    def _blocking_contact(self, pc: _Pieces, code: int, c: int, at_start: bool) -> Contact:
+        """The contact whose parallelogram side ends a free interval (code from FreeIntervals)."""
+        P, E, C = pc.P, pc.E, pc.C
+        if code < 0:  # the contact segment's own end: a vertex-vertex placement
+            j, k = int(C.pj[c]), int(C.ek[c])
+            if C.kind[c] == 0:
+                kk = k if at_start else int(self._E_next[k])
+                return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[kk]),
+                               int(E.start_index[kk]))
+            jj = j if at_start else int(next_in_ring(P.ring)[j])
+            return Contact(ContactKind.VERTEX_EDGE, int(P.ring[jj]), int(P.index[jj]), int(E.ring[k]), int(E.index[k]))
+        row, q = divmod(int(code), 4)
+        pair = int(pc.F.pair_parallelogram[row])
+        j, k = int(pc.Q.j[pair]), int(pc.Q.k[pair])
+        if q == 0:
+            return Contact(ContactKind.VERTEX_EDGE, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(E.index[k]))
+        if q == 1:
+            jj = int(next_in_ring(P.ring)[j])
+            return Contact(ContactKind.VERTEX_EDGE, int(P.ring[jj]), int(P.index[jj]), int(E.ring[k]), int(E.index[k]))
+        kk = k if q == 2 else int(self._E_next[k])
+        return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[kk]),
+                       int(E.start_index[kk]))
+
+    def _vertex(self, pc: _Pieces, f: int, at_start: bool, angle: float) -> FreeVertex:
+        c = int(pc.F.contact[f])
+        code = int(pc.F.end0[f] if at_start else pc.F.end1[f])
+        p = pc.p0[f] if at_start else pc.p1[f]
+        return FreeVertex(float(p[0]), float(p[1]), (self._contact(pc, c), self._blocking_contact(pc, code, c, at_start)),
+                          angle)
+
+    def _one_dimensional(self, pc: _Pieces, part: Shape, angle: float, idx: np.ndarray) -> list[FreeSegment]:
+        """The feasible parts of candidate 1-D pieces, merged where contacts overlap.
+
+        Where edges are collinear a placement can cross no edge properly and
+        still leave the sheet (a part as wide as a channel slid past its end),
+        so feasibility is decided between consecutive breakpoints of the
+        piece's contact: every ξ where some side of a nearby parallelogram is
+        met. Between two breakpoints nothing changes, so one test each.
+        """
+        if len(idx) == 0:
+            return []
+        F = pc.F
+        order = np.argsort(F.pair_contact, kind="stable")
+        sorted_c = F.pair_contact[order]
+        pieces = []
+        for f in idx:
+            c = int(F.contact[f])
+            x0, x1 = float(F.x0[f]), float(F.x1[f])
+            lo_i, hi_i = np.searchsorted(sorted_c, [c, c + 1])
+            rows = order[lo_i:hi_i]
+            al = F.pair_alpha[rows].ravel()
+            be = F.pair_beta[rows].ravel()
+            nz = al != 0
+            br = be[nz] / al[nz]
+            br = br[(br > x0) & (br < x1)]
+            xs = np.unique(np.concatenate([[x0], br, [x1]]))
+            a = pc.C.a[c]
+            d = pc.C.b[c] - a
+            mids = a + (0.5 * (xs[:-1] + xs[1:]))[:, None] * d
+            ok = self.allowed.contains(part, angle, mids)
+            run_start = None
+            for i, good in enumerate(ok):
+                if good and run_start is None:
+                    run_start = xs[i]
+                if not good and run_start is not None:
+                    pieces.append((a + run_start * d, a + xs[i] * d))
+                    run_start = None
+            if run_start is not None:
+                pieces.append((a + run_start * d, a + xs[-1] * d))
+        if not pieces:
+            return []
+        merged = shapely.line_merge(shapely.union_all(shapely.linestrings(np.array(pieces))))
+        out = []
+        tol = self.tol.position
+        for line in shapely.get_parts(merged):
+            coords = np.asarray(shapely.simplify(line, tol).coords)
+            for p0, p1 in zip(coords[:-1], coords[1:]):
+                if np.hypot(*(p1 - p0)) > _POINT_TOLERANCES * tol:
+                    out.append(FreeSegment((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1]))))
+        return out
+
+    # -- queries -----------------------------------------------------------------
+    def is_feasible(self, part: Shape, angle: float, x: float, y: float) -> bool:
+        return bool(self.allowed.contains(part, angle, np.array([[x, y]]))[0])
+
+    def bottom_left(self, part: Shape, angle: float, batch: int = 512) -> FreeVertex | None:
+        """The feasible free double contact of least x, then least y, of the reference point.
+
+        Contacts are taken in order of their segments' least x, a batch at a
+        time, and the search stops once no later contact can beat the best
+        feasible vertex found: the whole free space is never built.
+        """
+        tol = self.tol.position
+        P = part_edges(part, angle, tol)
+        C = contact_segments(P, self.E)
+        win = self._window(P)
+        if win is not None:
+            lo, hi = win
+            if np.any(lo > hi):
+                return None
+            C = _in_window(C, lo, hi)
+        if C.count == 0:
+            return None
+        Q = parallelograms(P, self.E, tol)
+        if win is not None:
+            keep = np.all(Q.hi >= lo, axis=1) & np.all(Q.lo <= hi, axis=1)
+            Q = Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
+        order = np.argsort(np.minimum(C.a[:, 0], C.b[:, 0]), kind="stable")
+        C = C.take(order)
+        minx = np.minimum(C.a[:, 0], C.b[:, 0])
+        tree = shapely.STRtree(shapely.box(Q.lo[:, 0], Q.lo[:, 1], Q.hi[:, 0], Q.hi[:, 1])) if Q.count else None
+        best: tuple[float, float] | None = None
+        best_vertex = None
+        start = 0
+        while start < C.count:
+            if best is not None and minx[start] > best[0] + tol:
+                break
+            stop = min(C.count, start + batch)
+            Cb = C.take(slice(start, stop))
+            if tree is not None:
+                lo_b = np.minimum(Cb.a, Cb.b)
+                hi_b = np.maximum(Cb.a, Cb.b)
+                ci, pi = tree.query(shapely.box(lo_b[:, 0], lo_b[:, 1], hi_b[:, 0], hi_b[:, 1]))
+            else:
+                ci = pi = np.zeros(0, dtype=int)
+            F = free_intervals(Cb, Q, tol, ci, pi)
+            a = Cb.a[F.contact]
+            d = Cb.b[F.contact] - a
+            p0 = a + F.x0[:, None] * d
+            p1 = a + F.x1[:, None] * d
+            # candidates: both ends of every free interval
+            cand = np.concatenate([p0, p1])
+            which = np.concatenate([np.arange(F.count), np.arange(F.count)])
+            first = np.concatenate([np.ones(F.count, dtype=bool), np.zeros(F.count, dtype=bool)])
+            sel = np.ones(len(cand), dtype=bool)
+            if win is not None:
+                sel &= np.all(cand >= lo, axis=1) & np.all(cand <= hi, axis=1)
+            if best is not None:
+                sel &= cand[:, 0] <= best[0] + tol
+            cand, which, first = cand[sel], which[sel], first[sel]
+            # lexicographic (x, y) with x ties within tol broken by y
+            corder = np.lexsort((cand[:, 1], cand[:, 0]))
+            cand, which, first = cand[corder], which[corder], first[corder]
+            i = 0
+            while i < len(cand):
+                if best is not None and cand[i, 0] > best[0] + tol:
+                    break
+                chunk = slice(i, min(len(cand), i + 16))
+                ok = self.allowed.contains(part, angle, cand[chunk])
+                for off in np.nonzero(ok)[0]:
+                    x, y = cand[i + off]
+                    if best is None or x < best[0] - tol or (x <= best[0] + tol and y < best[1]):
+                        best = (float(x), float(y))
+                        pc = _Pieces(P, self.E, Cb, Q, F, p0, p1)
+                        best_vertex = self._vertex(pc, int(which[i + off]), bool(first[i + off]), angle)
+                i = chunk.stop
+            start = stop
+        return best_vertex
+
+    def free_space(self, part: Shape, angle: float) -> FreeSpaceSlice:
+        """Every feasible placement at ``angle``: regions, exact-fit segments and points."""
+        out = FreeSpaceSlice(angle=angle)
+        pc = self.pieces(part, angle)
+        if pc is None or pc.F.count == 0:
+            return out
+        tol = self.tol.position
+        # ends of adjacent contact regions are the same double contact up to rounding: weld them
+        welded, _ = _weld(np.concatenate([pc.p0, pc.p1]), 8 * tol)
+        pc.p0, pc.p1 = welded[: pc.F.count], welded[pc.F.count:]
+        seglen = np.hypot(*(pc.p1 - pc.p0).T)
+        is_pt = seglen <= _POINT_TOLERANCES * tol
+        # 2-D: faces of the arrangement of the contact regions
+        lines = shapely.linestrings(np.stack([pc.p0[~is_pt], pc.p1[~is_pt]], axis=1))
+        faces = []
+        if len(lines):
+            noded = shapely.node(shapely.multilinestrings(lines))
+            polys = shapely.get_parts(shapely.polygonize(shapely.get_parts(noded)))
+            if len(polys):
+                reps = shapely.point_on_surface(polys)
+                ok = self.allowed.contains(part, angle, shapely.get_coordinates(reps))
+                faces = [p for p, good in zip(polys, ok) if good and p.area > tol * tol]
+        regions_geom = shapely.union_all(faces) if faces else shapely.Polygon()
+        for poly in shapely.get_parts(regions_geom):
+            if poly.is_empty or poly.geom_type != "Polygon":
+                continue
+            poly = shapely.orient_polygons(poly)
+            shell = np.asarray(poly.exterior.coords)[:-1]
+            holes = tuple(np.asarray(r.coords)[:-1] for r in poly.interiors)
+            out.regions.append(Region(shell, holes))
+        covered = shapely.buffer(regions_geom, 4 * tol) if faces else None
+        if covered is not None:
+            shapely.prepare(covered)
+        # 1-D: contact regions not on the boundary of a feasible face
+        seg_idx = np.nonzero(~is_pt)[0]
+        if len(seg_idx):
+            mids = 0.5 * (pc.p0[seg_idx] + pc.p1[seg_idx])
+            on_region = (shapely.contains_xy(covered, mids[:, 0], mids[:, 1]) if covered is not None
+                         else np.zeros(len(seg_idx), dtype=bool))
+            out.segments.extend(self._one_dimensional(pc, part, angle, seg_idx[~on_region]))
+        seg_geom = None
+        if out.segments:
+            seg_geom = shapely.buffer(shapely.multilinestrings(
+                [np.array([s.start, s.end]) for s in out.segments]), 4 * tol)
+            shapely.prepare(seg_geom)
+        # vertices: every end of a free interval lying on a feasible piece, clustered within tol
+        ends = np.concatenate([pc.p0, pc.p1])
+        which = np.concatenate([np.arange(pc.F.count), np.arange(pc.F.count)])
+        first = np.concatenate([np.ones(pc.F.count, dtype=bool), np.zeros(pc.F.count, dtype=bool)])
+        on = np.zeros(len(ends), dtype=bool)
+        if covered is not None:
+            on |= shapely.contains_xy(covered, ends[:, 0], ends[:, 1])
+        if seg_geom is not None:
+            on |= shapely.contains_xy(seg_geom, ends[:, 0], ends[:, 1])
+        cluster: dict[tuple[int, int], int] = {}
+        verts: list[list] = []
+        cell = 8 * tol
+        isolated_candidates = []
+        for idx in range(len(ends)):
+            key = (int(math.floor(ends[idx, 0] / cell)), int(math.floor(ends[idx, 1] / cell)))
+            v = self._vertex(pc, int(which[idx]), bool(first[idx]), angle)
+            slot = cluster.get(key)
+            if slot is None:
+                for dx in (-1, 0, 1):
+                    for dy in (-1, 0, 1):
+                        s2 = cluster.get((key[0] + dx, key[1] + dy))
+                        if s2 is not None and abs(verts[s2][0] - ends[idx, 0]) <= cell and abs(
+                                verts[s2][1] - ends[idx, 1]) <= cell:
+                            slot = s2
+                            break
+                    if slot is not None:
+                        break
+            if slot is None:
+                slot = len(verts)
+                cluster[key] = slot
+                verts.append([float(ends[idx, 0]), float(ends[idx, 1]), set(), False, bool(is_pt[which[idx]])])
+            verts[slot][2].update(v.contacts)
+            verts[slot][3] |= bool(on[idx])
+            verts[slot][4] &= bool(is_pt[which[idx]])
+        pending = [v for v in verts if not v[3]]
+        if pending:
+            ok = self.allowed.contains(part, angle, np.array([[v[0], v[1]] for v in pending]))
+            for v, good in zip(pending, ok):
+                if good:
+                    v[3] = True
+                    isolated_candidates.append(v)
+        for v in verts:
+            if v[3]:
+                out.vertices.append(FreeVertex(v[0], v[1], tuple(sorted(v[2], key=_contact_key)), angle))
+        for v in isolated_candidates:
+            out.points.append(FreeVertex(v[0], v[1], tuple(sorted(v[2], key=_contact_key)), angle))
+        return out
+
+
+def free_space(part: Shape, obstacles: ObstacleSet, angle: float, tol: Tolerance) -> FreeSpaceSlice:
+    """The feasible free space of ``part``'s reference point at ``angle`` (radians)."""
+    return FixedAngleSolver(obstacles, tol).free_space(part, angle)
+
+
+def bottom_left(part: Shape, obstacles: ObstacleSet, angle: float, tol: Tolerance) -> FreeVertex | None:
+    """The feasible free double contact of least x, then least y (``None``: no room)."""
+    return FixedAngleSolver(obstacles, tol).bottom_left(part, angle)
+
+
+def is_feasible(part: Shape, obstacles: ObstacleSet, angle: float, x: float, y: float, tol: Tolerance) -> bool:
+    return FixedAngleSolver(obstacles, tol).is_feasible(part, angle, x, y)
