@@ -195,7 +195,7 @@ def make_tasks(paths: Iterable[str | Path], out: str | Path, *,
 
 def execute(task: Task) -> JobResult:
     """Run one job on this worker and return its files in memory. Never raises."""
-    start = time.perf_counter()
+    start = time.monotonic()
     result = JobResult(task.index, task.name, str(task.job.path), Status.ERROR)
     try:
         if task.version != __version__:
@@ -203,7 +203,7 @@ def execute(task: Task) -> JobResult:
                              "install the same version on both")
         with tempfile.TemporaryDirectory(prefix="polyplace-job-") as tmp:
             job = task.job if task.inputs is None else _materialize(task, Path(tmp) / "in")
-            layout = _nest(job)
+            layout = _nest(job, start)
             out = Path(tmp) / "out"
             out.mkdir()
             from .io import write_layout
@@ -226,15 +226,16 @@ def execute(task: Task) -> JobResult:
         result.status = Status.ERROR
         result.message = f"internal error: {type(err).__name__}: {err}"
         result.files = {}
-    result.seconds = time.perf_counter() - start
+    result.seconds = time.monotonic() - start
     return result
 
 
-def _nest(job: Job):
+def _nest(job: Job, started: float):
+    """Resolve and nest; a time limit counts from ``started``, as in ``polyplace nest``."""
     from .api import nest
 
     sheets, parts, options = job.resolve()
-    return nest(sheets, parts, options)
+    return nest(sheets, parts, options, started=started)
 
 
 def _materialize(task: Task, root: Path) -> Job:

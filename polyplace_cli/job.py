@@ -136,7 +136,7 @@ class SheetSpec:
     line: int | None = None
     label: str | None = None
 
-    def to_sheets(self, job: "Job") -> list[Sheet]:
+    def to_sheets(self, job: "Job", options: NestOptions) -> list[Sheet]:
         if self.path is None:
             sheet = Sheet.parse_spec(self.source)
             assert sheet is not None, self.source  # checked by parse_job
@@ -144,12 +144,14 @@ class SheetSpec:
         else:
             from . import io
 
-            try:
-                sheets = list(io.read_sheets(self.path))
-            except InputError as err:
-                raise JobError(f"{job.where(self.line)}: sheet {self.source!r}: {err}") from None
-            label = self.label or self.source
-            sheets = [s.with_changes(source=_relabel(s.source, self.path, label)) for s in sheets]
+            sheets = []
+            for file in _folder_files(self.path):
+                try:
+                    read = io.read_sheets(file, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi)
+                except InputError as err:
+                    raise JobError(f"{job.where(self.line)}: sheet {self.source!r}: {err}") from None
+                written = _member(self.label or self.source, file, self.path)
+                sheets.extend(s.with_changes(source=_relabel(s.source, file, written)) for s in read)
         if self.count is not None:
             sheets = [s.with_changes(count=self.count) for s in sheets]
         return sheets
@@ -187,7 +189,8 @@ class PartSpec:
             except InputError as err:
                 raise JobError(f"{job.where(self.line)}: part {self.source!r}: {err}") from None
             for part in read:
-                changes: dict[str, Any] = {"source": _relabel(part.source, file, self._source_of(file))}
+                written = _member(self.label or self.source, file, self.path)
+                changes: dict[str, Any] = {"source": _relabel(part.source, file, written)}
                 if self.quantity is not None:
                     changes["quantity"] = self.quantity
                 if self.rotations is not None:
@@ -197,12 +200,12 @@ class PartSpec:
                 parts.append(part.with_changes(**changes))
         return parts
 
-    def _source_of(self, file: Path) -> str:
-        """``file`` as layouts name it: the label itself, or label/name for a folder."""
-        label = self.label or self.source
-        if file == self.path:
-            return label
-        return f"{label.rstrip('/')}/{file.name}"
+
+def _member(label: str, file: Path, spec: Path) -> str:
+    """``file`` as layouts name it: the label itself, or label/name for a file of a folder."""
+    if file == spec:
+        return label
+    return f"{label.rstrip('/')}/{file.name}"
 
 
 def _relabel(read_source: str, path: Path, written: str) -> str:
@@ -258,7 +261,7 @@ class Job:
         Parts are read in the units of the first file sheet (rectangles and
         strips take the parts' units), so the whole layout has one unit.
         """
-        sheets = [s for spec in self.sheets for s in spec.to_sheets(self)]
+        sheets = [s for spec in self.sheets for s in spec.to_sheets(self, self.options)]
         if not sheets:
             raise JobError(f"{self.where(self.sheets[0].line)}: sheet {self.sheets[0].source!r}: no closed contour to use as a sheet")
         target = next((s.units for s in sheets if s.kind is SheetKind.FILE), None)
@@ -580,12 +583,12 @@ def _sheet(c: _Checker, at: tuple, table: dict, folder: Path) -> SheetSpec:
         raise c.fail((*at, "source"), str(err)) from None
     if spec is not None:
         return SheetSpec(source=spec.source, count=count, line=line)
-    file, copies = _existing(c, (*at, "source"), source, folder)
+    file, copies, label = _existing(c, (*at, "source"), source, folder)
     if copies is not None:
         if count is not None:
             raise c.fail((*at, "count"), f"the source {source!r} already says {copies} copies")
         count = copies
-    return SheetSpec(source=source, path=file, count=count, line=line)
+    return SheetSpec(source=source, path=file, count=count, line=line, label=label)
 
 
 def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
@@ -593,7 +596,7 @@ def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
     if "source" not in table:
         raise c.fail(at, "needs a source (a part file or a folder of them)")
     source = c.check((*at, "source"), _text, table["source"])
-    file, copies = _existing(c, (*at, "source"), source, folder)
+    file, copies, label = _existing(c, (*at, "source"), source, folder)
     quantity = c.check((*at, "quantity"), lambda v: _integer(v, minimum=1), table["quantity"]) if "quantity" in table else None
     if copies is not None:
         if quantity is not None:
@@ -601,7 +604,8 @@ def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
         quantity = copies
     rotations = c.check((*at, "rotations"), _rotations, table["rotations"]) if "rotations" in table else None
     mirror = c.check((*at, "mirror"), _boolean, table["mirror"]) if "mirror" in table else None
-    spec = PartSpec(source=source, path=file, quantity=quantity, rotations=rotations, mirror=mirror, line=c.line(at))
+    spec = PartSpec(source=source, path=file, quantity=quantity, rotations=rotations, mirror=mirror,
+                    line=c.line(at), label=label)
     if not spec.files():
         raise c.fail((*at, "source"), f"the folder {source!r} holds no {' or '.join(PART_SUFFIXES)} file")
     return spec
@@ -610,17 +614,19 @@ def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
 _COPIES = re.compile(r"^(?P<path>.+):(?P<n>\d+)$")
 
 
-def _existing(c: _Checker, at: tuple, source: str, folder: Path) -> tuple[Path, int | None]:
-    """The file or folder ``source`` names (``x.dxf:3`` is x.dxf, 3 copies); it must exist."""
+def _existing(c: _Checker, at: tuple, source: str, folder: Path) -> tuple[Path, int | None, str | None]:
+    """The file or folder ``source`` names, the copies it says, and its path as
+    written when that differs from ``source`` (``x.dxf:3``: x.dxf, 3, "x.dxf").
+    It must exist."""
     if not source.strip():
         raise c.fail(at, "is empty")
     file = folder / Path(source).expanduser()
     if file.exists():
-        return file, None
+        return file, None, None
     m = _COPIES.match(source)
     if m and (folder / m.group("path")).exists():
         copies = int(m.group("n"))
         if copies < 1:
             raise c.fail(at, f"{source!r}: the number of copies must be ≥ 1")
-        return folder / m.group("path"), copies
+        return folder / m.group("path"), copies, m.group("path")
     raise c.fail(at, f"no such file or folder: {source!r} (looked for {file})")

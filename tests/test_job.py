@@ -263,7 +263,6 @@ def test_layouts_name_files_relative_to_the_output_folder(jobdir):
     job = load_job(write(jobdir, FULL)).for_output(jobdir / "out" / "full")
     assert job.sheets[0].label == "../../sheet.dxf"
     assert [p.label for p in job.parts] == ["../../parts/bracket.dxf", "../../parts"]
-    assert job.parts[1]._source_of(jobdir / "parts" / "plate.svg") == "../../parts/plate.svg"
     assert job.parts[0].source == "parts/bracket.dxf", "messages keep the job's spelling"
     spec = load_job(write(jobdir, BASE)).for_output(jobdir / "out")
     assert spec.sheets[0].label is None and spec.sheets[0].source == "100x50"
