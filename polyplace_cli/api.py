@@ -1,0 +1,99 @@
+"""The embedding API: ``nest`` on file names or model objects.
+
+``polyplace_cli.nest(sheets, parts, options)`` is what ``polyplace nest``
+does minus the writing: it reads what is given as a string through
+``polyplace_cli.io`` (the same readers and the same rules as the command
+line) and hands the model objects to ``polyplace_cli.nesting.nest``.
+Sheets and parts may be mixed: strings and ``Sheet``/``Part`` objects.
+
+- a sheet string is ``WIDTHxHEIGHT``, ``strip:HEIGHT``, or a DXF/SVG file or
+  folder, with an optional ``:COUNT`` (``remnant.dxf:3``);
+- a part string is a DXF/SVG file or folder (every ``.dxf``/``.svg`` inside,
+  sorted), with an optional ``:QUANTITY`` (``bracket.dxf:12``).
+
+Parts are read in the units of the first file sheet, so a layout has one unit
+(rectangles and strips take the parts' units).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Callable, Sequence
+
+from .errors import InputError
+from .model import Layout, NestOptions, Part, Sheet, SheetKind
+
+__all__ = ["nest", "read_sheet_args", "read_part_args"]
+
+PART_SUFFIXES = (".dxf", ".svg")
+
+
+def _files(path: Path) -> list[Path]:
+    if path.is_dir():
+        found = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in PART_SUFFIXES)
+        if not found:
+            raise InputError(f"{path}: the folder holds no .dxf or .svg file")
+        return found
+    if not path.exists():
+        raise InputError(f"{path}: no such file or folder")
+    return [path]
+
+
+def read_sheet_args(sheets: Sequence[str | Sheet], options: NestOptions) -> list[Sheet]:
+    """Sheets as ``polyplace nest`` takes them (strings read through io)."""
+    out: list[Sheet] = []
+    for s in sheets:
+        if isinstance(s, Sheet):
+            out.append(s)
+            continue
+        spec = Sheet.parse_spec(str(s))
+        if spec is not None:
+            out.append(spec)
+            continue
+        from . import io
+
+        path, count = io.parse_source_spec(str(s))
+        for f in _files(Path(path)):
+            read = io.read_sheets(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi)
+            if count is not None:
+                read = [r.with_changes(count=count) for r in read]
+            out.extend(read)
+    if not out:
+        raise InputError("no sheet given")
+    return out
+
+
+def read_part_args(parts: Sequence[str | Part], options: NestOptions, target_units: str | None) -> list[Part]:
+    """Parts as ``polyplace nest`` takes them (strings read through io)."""
+    out: list[Part] = []
+    for p in parts:
+        if isinstance(p, Part):
+            out.append(p)
+            continue
+        from . import io
+
+        path, count = io.parse_source_spec(str(p))
+        for f in _files(Path(path)):
+            read = io.read_parts(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi,
+                                 target_units=target_units)
+            if count is not None:
+                read = [r.with_changes(quantity=count) for r in read]
+            out.extend(read)
+    if not out:
+        raise InputError("no part given")
+    return out
+
+
+def nest(sheets: Sequence[str | Sheet], parts: Sequence[str | Part], options: NestOptions | None = None,
+         progress: Callable | None = None, stop: Callable[[], bool] | None = None,
+         started: float | None = None) -> Layout:
+    """Read what is named, nest it, return the Layout (nothing is written)."""
+    from . import nesting
+
+    t0 = time.monotonic() if started is None else started
+    options = options or NestOptions()
+    sheet_objs = read_sheet_args(sheets, options)
+    target = next((s.units for s in sheet_objs if s.kind is SheetKind.FILE), None)
+    part_objs = read_part_args(parts, options, target)
+    return nesting.nest(sheet_objs, part_objs, options, progress=progress, stop=stop, started=t0)

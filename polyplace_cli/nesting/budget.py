@@ -1,0 +1,68 @@
+"""The budget of a run: evaluations counted, an optional deadline, an external stop.
+
+One *evaluation* is one question to the solver. The count is the clock of
+the search: a run limited by ``evaluations`` stops at exactly the same
+question whatever the machine's load, and a time-limited run reports the
+count it reached, so rerunning with ``evaluations`` set to that count stops
+at the same question and gives the same layout. Time is read only to decide
+when to stop, never to decide anything else.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+__all__ = ["Budget", "Exhausted"]
+
+
+class Exhausted(Exception):
+    """The budget ran out (or a stop was asked) before a question to the solver."""
+
+
+class Budget:
+    def __init__(self, evaluations: int | None = None, time_limit: float | None = None,
+                 stop: Callable[[], bool] | None = None, clock: Callable[[], float] = time.monotonic):
+        self.limit = evaluations
+        self.clock = clock
+        self.start = clock()
+        self.deadline = None if time_limit is None else self.start + float(time_limit)
+        self.stop = stop
+        self.count = 0
+        self.stopped = False  # an external stop was asked
+        self.timed_out = False
+
+    def elapsed(self) -> float:
+        return self.clock() - self.start
+
+    def remaining_seconds(self) -> float | None:
+        return None if self.deadline is None else max(0.0, self.deadline - self.clock())
+
+    def external_stop(self) -> bool:
+        if not self.stopped and self.stop is not None and self.stop():
+            self.stopped = True
+        return self.stopped
+
+    def exhausted(self) -> bool:
+        """Whether the search must end now (checked between and inside candidates)."""
+        if self.external_stop():
+            return True
+        if self.limit is not None and self.count >= self.limit:
+            return True
+        if self.deadline is not None and self.clock() >= self.deadline:
+            self.timed_out = True
+            return True
+        return False
+
+    def tick(self, hard: bool = True) -> None:
+        """Count one question; raise Exhausted first when it may not be asked.
+
+        ``hard=False`` (the constructive pass): only an external stop
+        interrupts; the evaluation and time budgets apply to the search.
+        """
+        if hard:
+            if self.exhausted():
+                raise Exhausted()
+        elif self.external_stop():
+            raise Exhausted()
+        self.count += 1

@@ -1,0 +1,166 @@
+"""The placement step: the one place the nesting asks the solver anything.
+
+For one part type and one sheet, ask the solver for the bottom-left feasible
+vertex at each allowed orientation (ALGORITHM.md §8: the free double contact,
+exact-fit points included, of least x then y of the reference point) and keep
+the best by the seed's objective: least far edge ``u.x + xmax`` of the placed
+part, then least ``y``. Under continuous rotation the rotation solver gives
+the triple contact of least x over the whole angle range.
+
+Every call to the solver is one *evaluation* of the budget (``Budget.tick``),
+which makes the search's work count deterministic. Swapping in a faster
+(incremental, cached) query object of the solver means changing
+``Placer._fixed`` and ``Placer._rotating`` and nothing else.
+
+With ``POLYPLACE_STRICT=1`` (on in the tests) every placement is checked with
+shapely against the container and every placed part, with the one Tolerance:
+an overlap deeper than it is an ``InternalError``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+from ..errors import InternalError
+from ..geometry import Shape, Tolerance
+from ..solver.types import FreeVertex, ObstacleSet
+from .budget import Budget
+from .items import Orientation, PartType
+
+__all__ = ["Candidate", "Placer", "strict_enabled"]
+
+
+def strict_enabled() -> bool:
+    return os.environ.get("POLYPLACE_STRICT", "") not in ("", "0", "false", "no")
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A feasible placement of a part type: reference point ``(x, y)`` at ``orientation``."""
+
+    orientation: Orientation
+    x: float
+    y: float
+    far: float  # the placed part's far edge, x + xmax
+    low: float  # the placed part's lowest point, y + ymin
+    container: int  # which piece of the shrunk sheet
+
+    def key(self) -> tuple[float, float]:
+        return (self.far, self.low)
+
+
+def better(a: Candidate, b: Candidate | None, tol: float) -> bool:
+    """``a`` beats ``b`` by least far edge, then lowest bottom (ties within ``tol`` keep ``b``)."""
+    if b is None:
+        return True
+    if a.far < b.far - tol:
+        return True
+    if a.far > b.far + tol:
+        return False
+    return a.low < b.low - tol
+
+
+class Placer:
+    """Asks the solver; counts every question on the budget."""
+
+    def __init__(self, tol: Tolerance, budget: Budget, part_in_part: bool = True):
+        self.tol = tol
+        self.budget = budget
+        self.part_in_part = part_in_part
+        self.strict = strict_enabled()
+        from ..solver import fixed  # the lead's fixed-angle solver
+
+        self._fixed_mod = fixed
+        self._rotation_mod = None
+
+    # -- the solver, in one place ------------------------------------------
+    def _prepare(self, obstacles: ObstacleSet):
+        """The solver's query object for one obstacle set (prepared once, asked per orientation)."""
+        return self._fixed_mod.FixedAngleSolver(obstacles, self.tol)
+
+    def _fixed(self, solver, shape: Shape, angle: float) -> FreeVertex | None:
+        return solver.bottom_left(shape, angle)
+
+    def _rotating(self, shape: Shape, obstacles: ObstacleSet) -> FreeVertex | None:
+        if self._rotation_mod is None:
+            from ..solver import rotation
+
+            self._rotation_mod = rotation
+        return self._rotation_mod.bottom_left_rotating(shape, obstacles, self.tol, (0.0, 2.0 * math.pi))
+
+    # -- queries -------------------------------------------------------------
+    def obstacles(self, container: Shape, placed: tuple[Shape, ...]) -> ObstacleSet:
+        if not self.part_in_part:
+            placed = tuple(p.without_holes() if p.holes else p for p in placed)
+        return ObstacleSet(container, placed, self.part_in_part)
+
+    def best(self, ptype: PartType, orientations: list[Orientation] | None,
+             containers: tuple[Shape, ...], placed: tuple[Shape, ...],
+             hard: bool = True) -> Candidate | None:
+        """The best feasible placement of ``ptype`` on one sheet, or None.
+
+        ``orientations`` restricts the discrete angles tried (None: all the
+        type allows). ``hard``: the budget may stop this query (the search) or
+        only an external stop may (the constructive pass).
+        """
+        tol = self.tol.position
+        best: Candidate | None = None
+        for ci, c in enumerate(containers):
+            cb = c.bounds
+            near = tuple(p for p in placed if _boxes_meet(p.bounds, cb))
+            obs = self.obstacles(c, near)
+            solver = None
+            if ptype.continuous and orientations is None:
+                for m in ((False, True) if ptype.mirror else (False,)):
+                    self.budget.tick(hard)
+                    v = self._rotating(ptype.base(m), obs)
+                    if v is None:
+                        continue
+                    o = Orientation(float(v.angle), m)
+                    cand = _candidate(ptype, o, v, ci)
+                    if better(cand, best, tol):
+                        best = cand
+            for o in (orientations if orientations is not None else ptype.orientations):
+                self.budget.tick(hard)
+                if solver is None:
+                    solver = self._prepare(obs)
+                v = self._fixed(solver, ptype.base(o.mirrored), o.angle)
+                if v is None:
+                    continue
+                cand = _candidate(ptype, o, v, ci)
+                if better(cand, best, tol):
+                    best = cand
+        return best
+
+    # -- the invariant -------------------------------------------------------
+    def verify(self, shape: Shape, container: Shape, placed: tuple[Shape, ...]) -> None:
+        """No overlap deeper than the tolerance with the container's outside or any placed part."""
+        import shapely
+
+        p = shape.to_shapely()
+        # an overlap thinner than the tolerance along the whole outline counts as touching
+        limit = self.tol.area(p.length)
+        out = p.difference(container.to_shapely()).area
+        if out > limit:
+            raise InternalError(f"placement leaves the sheet by area {out:.3g} (tolerance {limit:.3g}) "
+                                f"at {shape.bounds}")
+        for q in placed:
+            if not _boxes_meet(q.bounds, shape.bounds):
+                continue
+            qs = (q.without_holes() if not self.part_in_part else q).to_shapely()
+            a = p.intersection(qs).area
+            if a > limit:
+                raise InternalError(f"placement overlaps a placed part by area {a:.3g} "
+                                    f"(tolerance {limit:.3g}) at {shape.bounds}")
+
+
+def _candidate(ptype: PartType, o: Orientation, v: FreeVertex, container: int) -> Candidate:
+    b = ptype.oriented(o).bounds
+    x, y = float(v.x), float(v.y)
+    return Candidate(o, x, y, x + b[2], y + b[1], container)
+
+
+def _boxes_meet(a, b) -> bool:
+    return a[0] <= b[2] and b[0] <= a[2] and a[1] <= b[3] and b[1] <= a[3]

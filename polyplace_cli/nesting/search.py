@@ -1,0 +1,288 @@
+"""The search over the heuristic, within the budget, keeping the best layout.
+
+Two kinds of moves, drawn from one seeded ``random.Random``:
+
+- *order moves* change what the heuristic is given: swap two items of the
+  order, move one, or force one item's orientation (or free it again). The
+  new order is replayed from the first position that differs (prefix reuse)
+  and abandoned as soon as it is worse than the current order's result
+  (unplaced count, sheets and strip length never decrease while building).
+  A hill climb over orders that accepts ties (plateau moves).
+- *compaction moves* change the best layout itself. On a strip: pick a
+  shorter bound, take out every part whose far edge passes it (the parts that
+  stick out furthest) and a few others at random, and put them back into the
+  free space that remains inside the bound; success is a strictly shorter
+  layout. On sheets: empty the last sheet into the others (one fewer sheet)
+  or pull back the parts of the last sheet that reach furthest, repairing the
+  same way.
+
+Every question to the solver is counted (``Budget``); the search stops at a
+question, never inside one, and the candidate in progress is dropped, so the
+best layout is always complete. Time decides only when to stop.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass, replace
+from typing import Callable
+
+from .budget import Budget, Exhausted
+from .construct import Engine, LayoutState
+from .items import Item
+
+__all__ = ["Progress", "Search", "score"]
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What a progress callback is told (phase "constructive", "search" or "done")."""
+
+    phase: str
+    evaluations: int
+    elapsed: float
+    placed: int
+    parts: int
+    sheets: int
+    utilization: float
+    length: float | None
+    improved: bool = False
+    time_limit: float | None = None
+    evaluation_limit: int | None = None
+
+
+#: a genome: the order, each item with a forced orientation index (-1: free)
+Genome = tuple[tuple[Item, int], ...]
+
+
+@dataclass(eq=False)
+class Trace:
+    genome: Genome
+    snapshots: list[LayoutState]  # snapshots[k]: the state after the first k items
+
+    @property
+    def final(self) -> LayoutState:
+        return self.snapshots[-1]
+
+
+def _is_strip(state: LayoutState, engine: Engine) -> bool:
+    return all(k.is_strip for k in engine.stock.kinds)
+
+
+def score(state: LayoutState, strip: bool) -> tuple:
+    """Smaller is better: unplaced items first, then length (strip) or sheets, their area, the last sheet's reach."""
+    unplaced = len(state.unplaced)
+    if strip:
+        return (unplaced, max((s.far() for s in state.sheets), default=0.0))
+    area = sum(s.kind.area() for s in state.sheets)
+    last = state.sheets[-1].far() if state.sheets else 0.0
+    return (unplaced, len(state.sheets), area, last)
+
+
+def less(a: tuple, b: tuple, tol: float) -> bool:
+    for x, y in zip(a, b):
+        t = 0 if isinstance(x, int) else tol
+        if x < y - t:
+            return True
+        if x > y + t:
+            return False
+    return False
+
+
+class Search:
+    def __init__(self, engine: Engine, items: list[Item], budget: Budget, seed: int,
+                 progress: Callable[[Progress], None] | None = None,
+                 time_limit: float | None = None, evaluation_limit: int | None = None):
+        self.engine = engine
+        self.items = items
+        self.budget = budget
+        self.rng = random.Random(seed)
+        self.progress = progress
+        self.strip = _is_strip(LayoutState(), engine)
+        self.tol = engine.tol
+        self.time_limit = time_limit
+        self.evaluation_limit = evaluation_limit
+        self.best: LayoutState | None = None
+        self.best_score: tuple | None = None
+        self.interrupted = False
+        self.partial: LayoutState | None = None
+
+    # -- reporting ----------------------------------------------------------
+    def _report(self, phase: str, state: LayoutState, improved: bool = False) -> None:
+        if self.progress is None:
+            return
+        used = sum(s.used_area() for s in state.sheets)
+        if self.strip:
+            length = max((s.far() for s in state.sheets), default=0.0)
+            denom = sum(float(s.kind.sheet.strip_height) * length for s in state.sheets)
+        else:
+            length = None
+            denom = sum(s.kind.outline().area for s in state.sheets)
+        self.progress(Progress(phase, self.budget.count, self.budget.elapsed(), state.placed_count(),
+                               len(self.items), len(state.sheets), used / denom if denom > 0 else 0.0,
+                               length, improved, self.time_limit, self.evaluation_limit))
+
+    def _offer(self, state: LayoutState) -> bool:
+        s = score(state, self.strip)
+        if self.best_score is None or less(s, self.best_score, self.tol):
+            self.best, self.best_score = state, s
+            self._report("search", state, improved=True)
+            return True
+        return False
+
+    # -- building from a genome --------------------------------------------
+    def _orientations(self, item: Item, forced: int):
+        if forced < 0:
+            return None
+        return [self.engine.types[item.type].orientations[forced]]
+
+    def construct(self, genome: Genome, parent: Trace | None = None, worse_than: tuple | None = None,
+                  hard: bool = True) -> Trace | None:
+        """Build ``genome`` (reusing ``parent``'s common prefix); None when abandoned as worse."""
+        k = 0
+        if parent is not None:
+            n = min(len(genome), len(parent.genome))
+            while k < n and genome[k] == parent.genome[k]:
+                k += 1
+            snaps = parent.snapshots[:k + 1]
+        else:
+            snaps = [LayoutState()]
+        state = snaps[-1]
+        for item, forced in genome[k:]:
+            self.partial = state
+            state = self.engine.insert(state, item, self._orientations(item, forced), hard=hard)
+            snaps.append(state)
+            if hard is False:
+                self._report("constructive", state)
+            if worse_than is not None and self._worse_partial(state, worse_than):
+                return None
+        return Trace(genome, snaps)
+
+    def _worse_partial(self, state: LayoutState, target: tuple) -> bool:
+        s = score(state, self.strip)
+        if s[0] > target[0]:
+            return True
+        if self.strip:
+            return s[1] > target[1] + self.tol
+        return s[1] > target[1]
+
+    # -- moves ----------------------------------------------------------------
+    def _mutate(self, genome: Genome) -> Genome:
+        g = list(genome)
+        n = len(g)
+        r = self.rng.random()
+        types = self.engine.types
+        if r < 0.2:
+            choices = [i for i, (it, _) in enumerate(g) if len(types[it.type].orientations) > 1]
+            if choices:
+                i = self.rng.choice(choices)
+                it, f = g[i]
+                opts = [-1] + list(range(len(types[it.type].orientations)))
+                opts.remove(f)
+                g[i] = (it, self.rng.choice(opts))
+                return tuple(g)
+        if n < 2:
+            return tuple(g)
+        if r < 0.6:
+            i, j = self.rng.sample(range(n), 2)
+            if g[i][0].type == g[j][0].type and g[i][1] == g[j][1]:
+                return tuple(g)
+            g[i], g[j] = g[j], g[i]
+        else:
+            i, j = self.rng.sample(range(n), 2)
+            x = g.pop(i)
+            g.insert(j, x)
+        return tuple(g)
+
+    def _repair(self, state: LayoutState, removed, bound: float | None) -> LayoutState | None:
+        """Put ``removed`` back (largest first, sometimes shuffled) without opening sheets; None if one fails."""
+        items = [p.item for p in removed]
+        if self.rng.random() < 0.3:
+            self.rng.shuffle(items)
+        else:
+            items.sort(key=lambda it: (-self.engine.types[it.type].area, it.type, it.copy))
+        n_unplaced = len(state.unplaced)
+        for it in items:
+            state = self.engine.insert(state, it, None, hard=True, open_sheets=False, bound=bound)
+            if len(state.unplaced) > n_unplaced:
+                return None
+        return state
+
+    def _ruin(self, state: LayoutState, protect: set, k: int) -> set:
+        """Up to ``k`` random placed items (not in ``protect``) to take out as well."""
+        pool = [p.item for s in state.sheets for p in s.placed if p.item not in protect]
+        return set(self.rng.sample(pool, min(k, len(pool)))) if pool else set()
+
+    def _compact_strip(self, step: float) -> bool:
+        best = self.best
+        length = self.best_score[1]
+        bound = length - step
+        if bound <= 0:
+            return False
+        sheets = tuple(replace(s, bound=bound, failed=frozenset()) for s in best.sheets)
+        state = LayoutState(sheets, best.unplaced)
+        out = {p.item for s in sheets for p in s.placed if p.far > bound + self.tol}
+        out |= self._ruin(state, out, self.rng.choice((0, 0, 1, 2, 3)))
+        state, removed = self.engine.remove(state, lambda s, p: p.item in out)
+        state = self._repair(state, removed, bound)
+        return state is not None and self._offer(state)
+
+    def _compact_sheets(self) -> bool:
+        best = self.best
+        if not best.sheets:
+            return False
+        last = best.sheets[-1]
+        if len(best.sheets) > 1 and self.rng.random() < 0.5:
+            out = {p.item for p in last.placed}  # one fewer sheet
+        else:
+            reach = sorted(last.placed, key=lambda p: -p.far)
+            out = {p.item for p in reach[:self.rng.randint(1, max(1, min(4, len(reach))))]}
+        out |= self._ruin(best, out, self.rng.choice((0, 1, 2, 3)))
+        state, removed = self.engine.remove(best, lambda s, p: p.item in out)
+        state = self._repair(state, removed, None)
+        return state is not None and self._offer(state)
+
+    # -- the run ----------------------------------------------------------------
+    def run(self, genome: Genome) -> LayoutState:
+        try:
+            trace = self.construct(genome, hard=False)
+        except Exhausted:
+            # stopped inside the constructive pass: what is placed stays, the rest is listed
+            self.interrupted = True
+            state = self.partial or LayoutState()
+            done = {p.item for s in state.sheets for p in s.placed} | {it for it, _ in state.unplaced}
+            rest = tuple((it, "not placed: the run was stopped before its turn") for it, _ in genome
+                         if it not in done)
+            self.best = LayoutState(state.sheets, state.unplaced + rest)
+            return self.best
+        self.best, self.best_score = trace.final, score(trace.final, self.strip)
+        self._report("search", self.best, improved=True)
+        current, current_score = trace, self.best_score
+        step = None
+        try:
+            while not self.budget.exhausted():
+                if self.rng.random() < 0.5:
+                    g = self._mutate(current.genome)
+                    if g == current.genome:
+                        continue
+                    t = self.construct(g, current, worse_than=current_score)
+                    if t is None:
+                        continue
+                    s = score(t.final, self.strip)
+                    if not less(current_score, s, self.tol):  # ties accepted
+                        current, current_score = t, s
+                        self._offer(t.final)
+                elif self.strip:
+                    length = self.best_score[1]
+                    if step is None:
+                        step = 0.01 * length
+                    if self._compact_strip(step):
+                        step = min(step * 1.5, 0.05 * length)
+                    else:
+                        step = max(step * 0.8, 1e-4 * length)
+                else:
+                    self._compact_sheets()
+        except Exhausted:
+            pass
+        self.interrupted = self.budget.stopped
+        return self.best
