@@ -99,7 +99,7 @@ class FixedAngleSolver:
         self.tol = tol
         self.E = obstacle_edges(obstacles, tol.position)
         self.allowed = AllowedRegion(obstacles, tol)
-        self._E_next = next_in_ring(self.E.ring)
+        self._P_next_cache: dict[int, np.ndarray] = {}
 
     # -- contact regions ------------------------------------------------------
     def _window(self, P: PartEdges) -> tuple[np.ndarray, np.ndarray] | None:
@@ -149,9 +149,8 @@ class FixedAngleSolver:
         if code < 0:  # the contact segment's own end: a vertex-vertex placement
             j, k = int(C.pj[c]), int(C.ek[c])
             if C.kind[c] == 0:
-                kk = k if at_start else int(self._E_next[k])
-                return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[kk]),
-                               int(E.start_index[kk]))
+                vertex = E.start_index[k] if at_start else E.end_index[k]
+                return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(vertex))
             jj = j if at_start else int(next_in_ring(P.ring)[j])
             return Contact(ContactKind.VERTEX_EDGE, int(P.ring[jj]), int(P.index[jj]), int(E.ring[k]), int(E.index[k]))
         row, q = divmod(int(code), 4)
@@ -162,9 +161,8 @@ class FixedAngleSolver:
         if q == 1:
             jj = int(next_in_ring(P.ring)[j])
             return Contact(ContactKind.VERTEX_EDGE, int(P.ring[jj]), int(P.index[jj]), int(E.ring[k]), int(E.index[k]))
-        kk = k if q == 2 else int(self._E_next[k])
-        return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[kk]),
-                       int(E.start_index[kk]))
+        vertex = E.start_index[k] if q == 2 else E.end_index[k]
+        return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(vertex))
 
     def _vertex(self, pc: _Pieces, f: int, at_start: bool, angle: float) -> FreeVertex:
         c = int(pc.F.contact[f])
