@@ -42,6 +42,8 @@ import math
 from fractions import Fraction
 from typing import Iterable, Sequence
 
+import numpy as np
+
 __all__ = [
     "ExactShape",
     "exact_shape",
@@ -55,6 +57,13 @@ __all__ = [
     "overlap_depth",
     "distance_sq",
     "covers",
+    "PAIR_KINDS",
+    "random_pair",
+    "random_star",
+    "random_polyomino",
+    "cells_polygon",
+    "make_pairs",
+    "compare_with_oracle",
 ]
 
 Point = tuple[Fraction, Fraction]
@@ -372,3 +381,176 @@ def covers(container, shape) -> bool:
         if side == "in":
             return False
     return True
+
+
+# -- random shapes for tests ---------------------------------------------------
+#
+# Generators of valid polygons (shapely Polygons) and pairs of them on integer
+# or half-integer coordinates, so that the oracle above is fast and the cases
+# that defeat float code come up often: shared collinear edges, vertex on
+# edge, vertex on vertex, a part in another's hole, containment.
+
+def _valid(poly) -> bool:
+    return poly.is_valid and not poly.is_empty and poly.geom_type == "Polygon" and poly.area > 0
+
+
+def random_star(rng, cx: float, cy: float, r: float, n: int | None = None, rmin: float = 0.25):
+    """A star-shaped (usually non-convex) polygon with integer vertices about (cx, cy)."""
+    import shapely
+
+    for _ in range(100):
+        k = n or int(rng.integers(3, 13))
+        ang = np.sort(rng.uniform(0, 2 * math.pi, k))
+        rad = rng.uniform(rmin, 1.0, k) * r
+        pts = np.column_stack((cx + rad * np.cos(ang), cy + rad * np.sin(ang))).round()
+        poly = shapely.Polygon(pts)
+        if _valid(poly):
+            return poly
+    return shapely.box(cx - 1, cy - 1, cx + 1, cy + 1)
+
+
+def random_polyomino(rng, cells: int, grid: int = 8, origin=(0, 0), unit: int = 4):
+    """A union of grid cells grown from one seed cell (it may have holes), largest piece."""
+    import shapely
+
+    taken = {(int(rng.integers(grid)), int(rng.integers(grid)))}
+    while len(taken) < cells:
+        x, y = list(taken)[int(rng.integers(len(taken)))]
+        dx, dy = [(1, 0), (-1, 0), (0, 1), (0, -1)][int(rng.integers(4))]
+        if 0 <= x + dx < grid and 0 <= y + dy < grid:
+            taken.add((x + dx, y + dy))
+    return cells_polygon(taken, origin, unit)
+
+
+def cells_polygon(cells, origin=(0, 0), unit: int = 4):
+    """The union of unit squares at ``cells`` (largest polygon of it)."""
+    import shapely
+
+    ox, oy = origin
+    u = shapely.union_all([shapely.box(ox + x * unit, oy + y * unit, ox + (x + 1) * unit, oy + (y + 1) * unit)
+                           for x, y in cells])
+    if u.geom_type == "MultiPolygon":
+        u = max(u.geoms, key=lambda g: g.area)
+    return shapely.Polygon(u.exterior, list(u.interiors))
+
+
+def _ring_with_hole(rng, cx, cy, r):
+    """A star with a star-shaped hole about the same centre (radii kept apart)."""
+    import shapely
+
+    for _ in range(100):
+        outer = random_star(rng, cx, cy, r, rmin=0.75)
+        hole = random_star(rng, cx, cy, 0.55 * r, rmin=0.6)
+        poly = shapely.Polygon(outer.exterior, [hole.exterior])
+        if _valid(poly):
+            return poly
+    return shapely.Polygon(shapely.box(cx - r, cy - r, cx + r, cy + r).exterior,
+                           [shapely.box(cx - r / 2, cy - r / 2, cx + r / 2, cy + r / 2).exterior])
+
+
+PAIR_KINDS = ("random", "polyomino", "vertex_on_edge", "nested", "mirror_touch", "near_touch", "contained")
+
+
+def random_pair(rng, kind: str, tol: float = 1e-7):
+    """Two valid polygons of the given kind of relation (see ``PAIR_KINDS``).
+
+    ``near_touch`` moves a touching polyomino pair by a multiple of ``tol``
+    (a quarter, four times, or 1e-3 of its size): the tolerance cases.
+    """
+    import shapely
+    import shapely.affinity as aff
+
+    if kind == "random":
+        a = random_star(rng, 50, 50, 30)
+        b = random_star(rng, 50 + int(rng.integers(-50, 51)), 50 + int(rng.integers(-50, 51)), 30)
+        return a, b
+    if kind == "polyomino":
+        cells = list({(int(rng.integers(8)), int(rng.integers(8))) for _ in range(40)})
+        rng.shuffle(cells)
+        cut = int(rng.integers(1, len(cells)))
+        share = bool(rng.random() < 0.3)  # sometimes let the two sets share cells: overlap
+        ca = cells[:cut]
+        cb = cells[cut:] + (cells[: int(rng.integers(1, 3))] if share else [])
+        if not cb:
+            cb = [(9, 9)]
+        return cells_polygon(ca, unit=12), cells_polygon(cb, unit=12)
+    if kind == "vertex_on_edge":
+        a = random_star(rng, 50, 50, 30)
+        b = random_star(rng, 50, 50, 25)
+        ca = np.asarray(a.exterior.coords)[:-1]
+        cb = np.asarray(b.exterior.coords)[:-1]
+        i = int(rng.integers(len(ca)))
+        p, q = ca[i], ca[(i + 1) % len(ca)]
+        t = [0.5, 0.25, 0.0][int(rng.integers(3))]  # mid-edge, quarter, or on a vertex
+        target = p + t * (q - p)
+        v = cb[int(rng.integers(len(cb)))]
+        return a, aff.translate(b, *(target - v))
+    if kind == "nested":
+        a = _ring_with_hole(rng, 50, 50, 40)
+        hole = shapely.Polygon(a.interiors[0])
+        c = hole.representative_point()
+        b = random_star(rng, round(c.x), round(c.y), float(rng.uniform(3, 25)))
+        return a, b
+    if kind == "mirror_touch":
+        a = random_star(rng, 50, 50, 30)
+        xmax = a.bounds[2]
+        b = aff.scale(a, -1, 1, origin=(xmax, 0))  # touches a at its rightmost vertices
+        b = shapely.Polygon(b.exterior)
+        if rng.random() < 0.5:
+            b = aff.translate(b, 0, int(rng.integers(-10, 11)))
+        return a, b
+    if kind == "near_touch":
+        a, b = random_pair(rng, "polyomino")
+        while a.intersection(b).area > 0:
+            a, b = random_pair(rng, "polyomino")
+        step = [0.25 * tol, 4.0 * tol, 1e-3 * 12][int(rng.integers(3))]
+        d = [(1, 0), (-1, 0), (0, 1), (0, -1)][int(rng.integers(4))]
+        return a, aff.translate(b, d[0] * step, d[1] * step)
+    if kind == "contained":
+        a = random_star(rng, 50, 50, 40, rmin=0.6)
+        from shapely.ops import polylabel
+
+        c = polylabel(a, 0.5)
+        r = a.exterior.distance(c)
+        b = random_star(rng, round(c.x), round(c.y), max(r - 1.0, 1.0))  # inside but for rounding
+        return a, b
+    raise ValueError(f"unknown pair kind {kind!r}; expected one of {PAIR_KINDS}")
+
+
+def make_pairs(n: int, seed: int, tol: float):
+    """``n`` pairs cycling through ``PAIR_KINDS`` (seeded), and their kinds."""
+    rng = np.random.default_rng(seed)
+    kinds = [PAIR_KINDS[k % len(PAIR_KINDS)] for k in range(n)]
+    return [random_pair(rng, kind, tol) for kind in kinds], kinds
+
+
+def compare_with_oracle(pairs, depth, tol: float) -> dict:
+    """Judge a float overlap predicate (``depth[k] > tol`` flags pair k) by the oracle.
+
+    Returns counts and offenders: ``missed`` (exact overlap deeper than
+    2·tol not flagged), ``false_alarms`` (flagged, no exact overlap at all),
+    ``tolerance_cases`` (exact overlap at most 2·tol deep, not flagged: the
+    tolerance says touching), ``shallow_depth`` (flagged with a depth
+    clearly less than the oracle's).
+    """
+    flagged = np.asarray(depth) > tol
+    out = {"pairs": len(pairs), "overlapping": 0, "caught": 0, "missed": [], "false_alarms": [],
+           "tolerance_cases": 0, "shallow_depth": []}
+    for k, (pa, pb) in enumerate(pairs):
+        exact = overlaps(pa, pb)
+        out["overlapping"] += exact
+        if exact and flagged[k]:
+            out["caught"] += 1
+            d = overlap_depth(pa, pb)
+            # a predicate's depth of the deepest piece is at least the oracle's mean over pieces
+            if depth[k] < d * (1 - 1e-6) - tol:
+                out["shallow_depth"].append((k, float(depth[k]), d))
+        elif exact:
+            d = overlap_depth(pa, pb)
+            if d <= 2 * tol:
+                out["tolerance_cases"] += 1
+            else:
+                out["missed"].append((k, d))
+        elif flagged[k]:
+            out["false_alarms"].append((k, float(depth[k])))
+    return out
