@@ -177,16 +177,18 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
             overlapping.add((int(i[k]), int(j[k])))
             add(ProblemKind.OVERLAP, (refs[i[k]], refs[j[k]]), d[k], wh[k], ar[k],
                 f"overlap {d[k]:.6g} deep, area {ar[k]:.6g}")
-        if not part_in_part:
-            filled = shapely.polygons(shapely.get_exterior_ring(geoms))
-            rest = np.array([(int(a), int(b)) not in overlapping for a, b in zip(i, j)], dtype=bool)
-            if rest.any():
-                fi, fj = i[rest], j[rest]
-                d, ar, wh = overlap_depths(filled[fi], filled[fj])
-                for k in np.flatnonzero(d > tol):
-                    overlapping.add((int(fi[k]), int(fj[k])))
-                    add(ProblemKind.PART_IN_PART, (refs[fi[k]], refs[fj[k]]), d[k], wh[k], ar[k],
-                        "one part lies in a hole of the other, and part-in-part is off")
+    if not part_in_part:
+        # parts count as filled: a part in another's hole is a problem of its own kind
+        filled = shapely.polygons(shapely.get_exterior_ring(geoms))
+        fij = _pairs(shapely.STRtree(filled), filled, "intersects")
+        rest = np.array([(int(a), int(b)) not in overlapping for a, b in zip(*fij)], dtype=bool)
+        if rest.any():
+            fi, fj = fij[0][rest], fij[1][rest]
+            d, ar, wh = overlap_depths(filled[fi], filled[fj])
+            for k in np.flatnonzero(d > tol):
+                overlapping.add((int(fi[k]), int(fj[k])))
+                add(ProblemKind.PART_IN_PART, (refs[fi[k]], refs[fj[k]]), d[k], wh[k], ar[k],
+                    "one part lies in a hole of the other, and part-in-part is off")
 
     # least gap: each part's nearest neighbour
     if n > 1:
