@@ -55,19 +55,19 @@ def _setup(sheets: list[Sheet], parts: list[Part], options: NestOptions, budget:
     widths = [types[it.type].width_bound() for it in items]
     strip_len = strip_length_bound(widths, options.spacing, options.margin)
     stock = Stock(sheets, options.margin, options.sheets, strip_len)
-    boxes = []
+    # The checker judges each sheet with Tolerance.for_bounds of that sheet's
+    # bounds; the nesting uses the smallest of those so it never accepts an
+    # overlap the checker would call one (a strip's final length is at least
+    # the parts' area over its height).
     total_area = sum(types[it.type].area for it in items)
+    tols = []
     for s in sheets:
         if s.kind is SheetKind.STRIP:
             h = float(s.strip_height)
-            # the tolerance follows the layout's size, not the generous length bound
-            boxes.append((0.0, 0.0, max(h, total_area / h, max(widths, default=h)) * 1.5, h))
+            tols.append(Tolerance.for_bounds((0.0, 0.0, max(total_area / h, max(widths, default=h)), h)))
         else:
-            boxes.append(s.shape.bounds)
-    for p in parts:
-        r = p.shape.radius
-        boxes.append((-r, -r, r, r))
-    tol = Tolerance.for_bounds(*boxes)
+            tols.append(Tolerance.for_bounds(s.shape.bounds))
+    tol = min(tols, key=lambda t: t.position)
     placer = Placer(tol, budget, options.part_in_part)
     engine = Engine(types, stock, placer, strict=strict_enabled())
     return types, items, engine

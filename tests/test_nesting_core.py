@@ -1,0 +1,244 @@
+"""The nesting library on small cases with known answers (POLYPLACE_STRICT=1: every placement checked)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from polyplace_cli.geometry import Shape
+from polyplace_cli.model import NestOptions, Part, Rotations, Sheet, SheetKind
+from polyplace_cli.nesting import conservative_radius, grow, nest, oversized_parts, shrink
+
+
+def square(s: float, x: float = 0.0, y: float = 0.0) -> Shape:
+    return Shape.rectangle(x, y, x + s, y + s)
+
+
+def part(shape: Shape, name: str = "p", quantity: int = 1, **kw) -> Part:
+    return Part(name, f"{name}.dxf", shape, abs(shape.area), quantity=quantity, **kw)
+
+
+def file_sheet(shape: Shape, count: int | None = 1) -> Sheet:
+    return Sheet(source="sheet.dxf", kind=SheetKind.FILE, shape=shape, count=count, name="sheet")
+
+
+def placed_polys(layout, sheet_index=None):
+    return [p.placed_shape().to_shapely() for s in layout.sheets for p in s.placements
+            if sheet_index is None or s.index == sheet_index]
+
+
+def assert_no_overlap(layout, tol=1e-6):
+    for s in layout.sheets:
+        polys = [p.placed_shape().to_shapely() for p in s.placements]
+        for i in range(len(polys)):
+            for j in range(i + 1, len(polys)):
+                assert polys[i].intersection(polys[j]).area <= tol, (s.index, i, j)
+        if s.sheet.shape is not None:
+            region = s.sheet.shape.to_shapely()
+            for q in polys:
+                assert q.difference(region).area <= tol
+
+
+def signature(layout):
+    return [(s.index, [(p.part.name, p.copy, p.x, p.y, p.angle, p.mirrored) for p in s.placements])
+            for s in layout.sheets], [(u.part.name, u.copy, u.reason) for u in layout.unplaced]
+
+
+# -- offsets ------------------------------------------------------------------
+
+NOTCHED = Shape(np.array([[0, 0], [30, 0], [30, 20], [15, 8], [0, 20]], float))
+# a join GEOS draws with one chord of 1.49 steps: gaps came out 0.4 % short
+APEX = Shape(np.array([[0, 0], [20, 0], [10, 15]], float)).placed(math.pi / 2, 19.078364632833274, 4.078364632833271)
+
+
+@pytest.mark.parametrize("shape", [pytest.param(NOTCHED, id="notched"), pytest.param(APEX, id="triangle apex")])
+@pytest.mark.parametrize("d", [0.5, 1.5, 7.0])
+def test_grow_contains_the_true_offset(d, shape):
+    notched = shape
+    grown = grow(notched, d).to_shapely()
+    true = notched.to_shapely().buffer(d, quad_segs=256)
+    # every point of the true offset is inside the polygonal one: the gap is never below d
+    assert true.difference(grown).area < 1e-9 * true.area
+    # and the overshoot is bounded by the conservative radius
+    far = max(notched.to_shapely().distance(shapely.Point(v)) for v in grown.exterior.coords)
+    assert far <= conservative_radius(d) * (1 + 1e-9)
+
+
+def test_shrink_stays_inside_the_true_inward_offset_and_grows_holes():
+    sheet = Shape(np.array([[0, 0], [100, 0], [100, 60], [0, 60]], float),
+                  (np.array([[40, 20], [40, 40], [60, 40], [60, 20]], float),))
+    pieces = shrink(sheet, 3.0)
+    assert len(pieces) == 1
+    inner = pieces[0].to_shapely()
+    true = sheet.to_shapely().buffer(-3.0, quad_segs=256)
+    assert inner.difference(true).area < 1e-9
+    assert inner.boundary.distance(sheet.to_shapely().boundary) >= 3.0 - 1e-9
+
+
+def test_shrink_keeps_every_piece_of_a_sheet_that_falls_apart():
+    # two 40 x 40 squares joined by a 4-wide neck: a margin of 3 cuts the neck
+    dumbbell = Shape(np.array([[0, 0], [40, 0], [40, 18], [60, 18], [60, 0], [100, 0], [100, 40],
+                               [60, 40], [60, 22], [40, 22], [40, 40], [0, 40]], float))
+    assert len(shrink(dumbbell, 3.0)) == 2
+
+
+# -- known answers --------------------------------------------------------------
+
+def test_four_squares_exactly_fill_a_sheet():
+    lay = nest([Sheet.parse_spec("100x100")], [part(square(50), quantity=4)], NestOptions(sheets=1))
+    assert not lay.unplaced
+    assert len(lay.sheets) == 1
+    assert lay.utilization() == pytest.approx(1.0)
+    assert shapely.union_all(placed_polys(lay)).area == pytest.approx(10000.0)
+    assert_no_overlap(lay)
+
+
+def test_a_part_that_fits_only_mirrored():
+    pocket = Shape(np.array([[0, 0], [10, 0], [0, 10]], float))  # right angle at the origin
+    tri = Shape(np.array([[0, 0], [10, 0], [10, 10]], float))  # right angle at (10, 0)
+    p = part(tri, "tri")
+    plain = nest([file_sheet(pocket)], [p], NestOptions(rotations=Rotations.none()))
+    assert [u.reason for u in plain.unplaced] == ["no feasible placement at its allowed angles on any sheet"]
+    mirrored = nest([file_sheet(pocket)], [p], NestOptions(rotations=Rotations.none(), mirror=True))
+    assert not mirrored.unplaced
+    (pl,) = mirrored.placements
+    assert pl.mirrored
+    assert pl.placed_shape().to_shapely().symmetric_difference(pocket.to_shapely()).area < 1e-9
+
+
+def test_a_part_that_fits_only_inside_another_ones_hole():
+    frame = part(Shape(square(100).outer, (square(40, 30, 30).outer,)), "frame")
+    plug = part(square(40), "plug")
+    lay = nest([Sheet.parse_spec("100x100")], [frame, plug], NestOptions(sheets=1))
+    assert not lay.unplaced
+    pl = next(p for p in lay.placements if p.part.name == "plug")
+    assert pl.placed_shape().to_shapely().symmetric_difference(square(40, 30, 30).to_shapely()).area < 1e-9
+    off = nest([Sheet.parse_spec("100x100")], [frame, plug], NestOptions(sheets=1, part_in_part=False))
+    assert [(u.part.name, u.reason) for u in off.unplaced] == [("plug", "sheet limit reached (--sheets 1)")]
+
+
+def test_a_defect_forces_a_second_sheet():
+    # 100 x 50 with a defect across the middle: two 30 x 50 parts per sheet instead of three
+    defect = np.array([[30, 20], [30, 30], [70, 30], [70, 20]], float)
+    sheet = file_sheet(Shape(Shape.rectangle(0, 0, 100, 50).outer, (defect,)), count=2)
+    lay = nest([sheet], [part(Shape.rectangle(0, 0, 30, 50), quantity=3)], NestOptions(rotations=Rotations.none()))
+    assert not lay.unplaced
+    assert [len(s.placements) for s in lay.sheets] == [2, 1]
+    assert_no_overlap(lay)
+    d = shapely.Polygon(defect)
+    assert all(q.intersection(d).area < 1e-9 for q in placed_polys(lay))
+    short = nest([sheet.with_changes(count=1)], [part(Shape.rectangle(0, 0, 30, 50), quantity=3)],
+                 NestOptions(rotations=Rotations.none()))
+    assert [u.reason for u in short.unplaced] == ["no sheet left: every copy of the sheets given is in use"]
+
+
+@pytest.mark.parametrize("spacing,margin", [(2.0, 0.0), (1.5, 4.0)], ids=["spacing", "spacing+margin"])
+def test_spacing_and_margin_are_measured(spacing, margin):
+    parts = [part(Shape(np.array([[0, 0], [20, 0], [10, 15]], float)), "tri", quantity=5),
+             part(square(12), "sq", quantity=3)]
+    lay = nest([Sheet.parse_spec("200x60")], parts, NestOptions(spacing=spacing, margin=margin))
+    assert not lay.unplaced
+    polys = placed_polys(lay)
+    gaps = [polys[i].distance(polys[j]) for i in range(len(polys)) for j in range(i + 1, len(polys))]
+    assert min(gaps) >= spacing - 1e-7
+    assert min(gaps) <= spacing * 1.05 + 1e-6  # the conservative radius stays close to the request
+    edge = shapely.box(0, 0, 200, 60).exterior
+    assert min(q.distance(edge) for q in polys) >= margin - 1e-7
+
+
+def test_strip_length_and_rotations():
+    lay = nest([Sheet.parse_spec("strip:100")], [part(Shape.rectangle(0, 0, 100, 50), quantity=3)],
+               NestOptions(rotations=Rotations.every(4)))
+    assert not lay.unplaced
+    assert lay.sheets[0].length() == pytest.approx(150.0)  # every rectangle turned upright
+    assert lay.utilization() == pytest.approx(1.0)
+
+
+def test_per_part_rotations_override_the_options():
+    long = part(Shape.rectangle(0, 0, 100, 10), "grain", rotations=Rotations.none())
+    lay = nest([Sheet.parse_spec("50x120")], [long], NestOptions(rotations=Rotations.every(4)))
+    assert [u.reason for u in lay.unplaced] == ["larger than every sheet"]
+    assert oversized_parts([Sheet.parse_spec("50x120")], [long], NestOptions()) == [long]
+    turned = nest([Sheet.parse_spec("50x120")], [long.with_changes(rotations=None)], NestOptions())
+    assert not turned.unplaced and turned.placements[0].angle_deg in (90.0, 270.0)
+
+
+def test_parts_placed_as_drawn_far_from_the_origin():
+    far = part(Shape.rectangle(1000, 2000, 1040, 2030), "far", quantity=2)
+    lay = nest([Sheet.parse_spec("80x30")], [far], NestOptions(sheets=1))
+    assert not lay.unplaced
+    assert_no_overlap(lay)
+    assert shapely.union_all(placed_polys(lay)).area == pytest.approx(2400.0)
+
+
+# -- the search and the budget ----------------------------------------------------
+
+MIXED = [part(Shape(np.array([[0, 0], [20, 0], [20, 5], [5, 5], [5, 20], [0, 20]], float)), "ell", quantity=4),
+         part(Shape(np.array([[0, 0], [14, 0], [7, 11]], float)), "tri", quantity=5),
+         part(square(9), "sq", quantity=3)]
+
+
+def test_the_search_never_makes_the_layout_worse():
+    base = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions())
+    searched = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions(evaluations=600, seed=1))
+    assert not searched.unplaced
+    assert searched.sheets[0].length() <= base.sheets[0].length() + 1e-9
+    assert searched.evaluations >= 600
+    assert_no_overlap(searched)
+
+
+def test_same_seed_and_evaluations_give_the_same_layout():
+    a = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions(evaluations=400, seed=7))
+    b = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions(evaluations=400, seed=7))
+    assert signature(a) == signature(b)
+    assert a.evaluations == b.evaluations
+
+
+def test_a_time_limited_run_is_reproduced_by_its_evaluation_count():
+    timed = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions(time_limit=1.0, seed=3))
+    assert timed.seconds <= 2.0
+    again = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions(evaluations=timed.evaluations, seed=3))
+    assert signature(again) == signature(timed)
+
+
+def test_a_stop_during_the_search_returns_the_best_complete_layout():
+    calls = {"n": 0}
+
+    def stop():
+        calls["n"] += 1
+        return calls["n"] > 150
+
+    lay = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions(evaluations=10**9), stop=stop)
+    assert not lay.unplaced and len(lay.placements) == 12
+    assert lay.evaluations < 10**9
+
+
+def test_a_stop_during_the_constructive_pass_lists_the_rest_as_unplaced():
+    lay = nest([Sheet.parse_spec("strip:30")], MIXED, NestOptions(), stop=lambda: True)
+    assert not lay.placements
+    assert len(lay.unplaced) == 12
+    assert all("stopped" in u.reason for u in lay.unplaced)
+
+
+def test_sheets_search_empties_the_last_sheet_when_it_can():
+    # decreasing-area first fit needs 3 sheets of 100 x 40 here; the repair of the search packs 2
+    sizes = [(50, 10, 3), (40, 20, 1), (20, 30, 1), (20, 30, 2), (70, 20, 2)]
+    parts = [part(Shape.rectangle(0, 0, w, h), f"r{k}", quantity=q) for k, (w, h, q) in enumerate(sizes)]
+    options = NestOptions(rotations=Rotations.none())
+    base = nest([Sheet.parse_spec("100x40")], parts, options)
+    searched = nest([Sheet.parse_spec("100x40")], parts, options.with_changes(evaluations=300))
+    assert (len(base.sheets), len(searched.sheets)) == (3, 2)
+    assert not searched.unplaced
+    assert_no_overlap(searched)
+
+
+def test_options_are_validated():
+    from polyplace_cli.errors import InputError
+
+    with pytest.raises(InputError, match="--spacing"):
+        nest([Sheet.parse_spec("10x10")], [part(square(1))], NestOptions(spacing=-1))
+    with pytest.raises(InputError, match="--sheets"):
+        nest([Sheet.parse_spec("10x10")], [part(square(1))], NestOptions(sheets=0))
