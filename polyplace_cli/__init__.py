@@ -12,7 +12,9 @@ from ._version import __version__
 
 __all__ = ["__version__"]
 
-_LAZY: dict[str, str] = {}
+_LAZY: dict[str, str] = {
+    "nest": ".api.nest",
+}
 
 
 def __getattr__(name: str):

@@ -18,7 +18,6 @@ Parts are read in the units of the first file sheet, so a layout has one unit
 from __future__ import annotations
 
 import time
-from pathlib import Path
 from typing import Callable, Sequence
 
 from .errors import InputError
@@ -26,22 +25,8 @@ from .model import Layout, NestOptions, Part, Sheet, SheetKind
 
 __all__ = ["nest", "read_sheet_args", "read_part_args"]
 
-PART_SUFFIXES = (".dxf", ".svg")
-
-
-def _files(path: Path) -> list[Path]:
-    if path.is_dir():
-        found = sorted(p for p in path.iterdir() if p.is_file() and p.suffix.lower() in PART_SUFFIXES)
-        if not found:
-            raise InputError(f"{path}: the folder holds no .dxf or .svg file")
-        return found
-    if not path.exists():
-        raise InputError(f"{path}: no such file or folder")
-    return [path]
-
-
 def read_sheet_args(sheets: Sequence[str | Sheet], options: NestOptions) -> list[Sheet]:
-    """Sheets as ``polyplace nest`` takes them (strings read through io)."""
+    """Sheets as ``polyplace nest`` takes them (strings read through io, ``file:N`` for N copies)."""
     out: list[Sheet] = []
     for s in sheets:
         if isinstance(s, Sheet):
@@ -53,19 +38,15 @@ def read_sheet_args(sheets: Sequence[str | Sheet], options: NestOptions) -> list
             continue
         from . import io
 
-        path, count = io.parse_source_spec(str(s))
-        for f in _files(Path(path)):
-            read = io.read_sheets(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi)
-            if count is not None:
-                read = [r.with_changes(count=count) for r in read]
-            out.extend(read)
+        for f in io.expand_sources([str(s)]):
+            out.extend(io.read_sheets(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi))
     if not out:
         raise InputError("no sheet given")
     return out
 
 
 def read_part_args(parts: Sequence[str | Part], options: NestOptions, target_units: str | None) -> list[Part]:
-    """Parts as ``polyplace nest`` takes them (strings read through io)."""
+    """Parts as ``polyplace nest`` takes them (strings read through io, ``file:N`` for N copies)."""
     out: list[Part] = []
     for p in parts:
         if isinstance(p, Part):
@@ -73,13 +54,9 @@ def read_part_args(parts: Sequence[str | Part], options: NestOptions, target_uni
             continue
         from . import io
 
-        path, count = io.parse_source_spec(str(p))
-        for f in _files(Path(path)):
-            read = io.read_parts(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi,
-                                 target_units=target_units)
-            if count is not None:
-                read = [r.with_changes(quantity=count) for r in read]
-            out.extend(read)
+        for f in io.expand_sources([str(p)]):
+            out.extend(io.read_parts(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi,
+                                     target_units=target_units))
     if not out:
         raise InputError("no part given")
     return out
