@@ -121,20 +121,20 @@ class Rebuilder:
         raise InputError(f"{self.label}: {where}: source file {source!r} not found "
                          f"(looked in {self.loaded.base_dir} and as given)")
 
+    def _read_kw(self) -> dict[str, Any]:
+        """The reading options the layout was made with, so files read as they were then."""
+        kw: dict[str, Any] = {"target_units": self.units}
+        for key in ("units", "layer", "svg_dpi", "chord"):
+            if self.options.get(key) is not None:
+                kw[key] = self.options[key]
+        return kw
+
     def _read_parts(self, path: Path):
         key = str(path.resolve())
         if key not in self._parts:
             from ..io import read_parts
 
-            kw: dict[str, Any] = {"target_units": self.units}
-            if self.options.get("units"):
-                kw["units"] = self.options["units"]
-            if self.options.get("layer"):
-                kw["layer"] = self.options["layer"]
-            if self.options.get("svg_dpi"):
-                kw["svg_dpi"] = self.options["svg_dpi"]
-            parts = read_parts(path, **kw)
-            self._parts[key] = {p.name: p for p in parts}
+            self._parts[key] = {p.name: p for p in read_parts(path, **self._read_kw())}
         return self._parts[key]
 
     # -- sheets ------------------------------------------------------------------
@@ -200,16 +200,10 @@ class Rebuilder:
         if key not in self._sheets:
             from ..io import read_sheets
 
-            self._sheets[key] = list(read_sheets(path))
-        sheets = [s for s in self._sheets[key] if s.shape is not None]
-        if not sheets:
+            self._sheets[key] = list(read_sheets(path, **self._read_kw()))
+        shapes = [s.shape for s in self._sheets[key] if s.shape is not None]
+        if not shapes:
             raise InputError(f"{self.label}: {where}: {path} holds no sheet outline")
-        from ..io.units import factor
-
-        shapes = []
-        for s in sheets:
-            f = factor(s.units, self.units) if s.units and s.units != self.units else 1.0
-            shapes.append(s.shape if f == 1.0 else s.shape.transformed(((f, 0.0, 0.0), (0.0, f, 0.0))))
         if bounds is None or len(shapes) == 1:
             return shapes[0]
         # a file of several sheets: the one whose bounds the layout states

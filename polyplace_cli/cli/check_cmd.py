@@ -29,6 +29,11 @@ def check(
     raise typer.Exit(0 if report.ok else 1)
 
 
+_LEGEND = ("measure: depth (2·area/perimeter of the overlap, or of the part beyond the sheet or in its "
+           "holes) for overlap, part_in_part, outside, in_hole; the distance found for gap and margin; "
+           "the excess for length; the displacement for matrix")
+
+
 def _fmt(v: float | None) -> str:
     return "–" if v is None else f"{v:.6g}"
 
@@ -42,17 +47,18 @@ def _print_report(report) -> None:
             f"{report.pairs_tested} close pairs tested; tolerance {report.tolerance:.3g} {report.units}; "
             f"least gap {_fmt(report.least_gap)}, least margin {_fmt(report.least_margin)} "
             f"(spacing {report.spacing:g}, margin {report.margin:g})")
-    console.print(head)
+    console.print(head, soft_wrap=True)
     if report.ok:
         console.print("[green]ok[/green]: no overlap, every part on its sheet, spacing and margin kept")
         return
     table = Table(show_lines=False)
-    for col in ("kind", "sheet", "parts", "measure", "where", "detail"):
+    for col in ("kind", "sheet", "parts", "measure", "area", "where"):
         table.add_column(col)
     for p in report.problems:
         where = "–" if p.where is None else f"({p.where[0]:.6g}, {p.where[1]:.6g})"
         table.add_row(p.kind.value, str(p.sheet), ", ".join(str(r) for r in p.parts), _fmt(p.measure),
-                      where, p.detail)
+                      _fmt(p.area), where)
     console.print(table)
+    console.print(_LEGEND, soft_wrap=True)
     counts = ", ".join(f"{n} {k}" for k, n in report.counts.items() if n)
     console.print(f"[red]{len(report.problems)} problem(s)[/red]: {counts}")
