@@ -1,0 +1,455 @@
+"""From curves to parts and sheets: closing chains, even-odd nesting, repairs.
+
+Glossary:
+
+- *curve*: the pieces of one original entity (a LINE, a closed LWPOLYLINE,
+  an SVG subpath …), open or closed;
+- *chain*: open curves whose ends meet within the gap tolerance;
+- *ring*: a closed contour, from a closed curve or a face of the chains;
+- *depth*: how many rings contain a ring. Even-odd: a ring of even depth is
+  the outline of a part (or sheet), the rings of odd depth directly inside
+  are its holes, and a ring inside a hole is a part of its own.
+
+``assemble`` runs once at the nesting tolerance and once finer for the true
+area. The nesting polygon is made conservative by the pieces' flattening
+bound (``pieces``): a part's polygon is united with a band of width ``tol``
+around every curved piece of its boundary, so it contains the true outline
+and lies inside the true holes while straight edges stay exact; a sheet's
+polygon has the same band taken away.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import LineString, MultiPolygon, Point, Polygon
+from shapely.validation import explain_validity
+
+from ..errors import GeometryError, InputError
+from .pieces import Piece
+from .report import ReadReport
+
+__all__ = ["Curve", "Region", "assemble", "regions_with_area"]
+
+
+@dataclass
+class Curve:
+    """The pieces of one original entity, with what names it in messages."""
+
+    pieces: list[Piece]
+    closed: bool
+    #: indices of the curve's entities in the file's spec list
+    specs: tuple[int, ...]
+    label: str
+    #: a layer (DXF) or stroke colour (SVG): frames are told apart by it
+    group: str = ""
+    #: a HATCH boundary: used only where no outline covers it
+    fallback: bool = False
+
+
+@dataclass
+class _Ring:
+    poly: Polygon
+    labels: list[str]
+    specs: set[int]
+    curved: list[np.ndarray]
+    group: str
+    fallback: bool = False
+    depth: int = 0
+    parent: int | None = None
+    order: int = 0
+
+
+@dataclass
+class Region:
+    """One part or sheet: its polygon (conservative at ``tol``), true area, entities."""
+
+    polygon: Polygon
+    raw: Polygon
+    specs: tuple[int, ...]
+    labels: tuple[str, ...]
+    order: tuple
+    area: float = 0.0
+    curved: list[np.ndarray] = field(default_factory=list)
+
+
+def _fmt(p) -> str:
+    return f"({p[0]:.6g}, {p[1]:.6g})"
+
+
+def _flatten(curve: Curve, tol: float) -> tuple[np.ndarray, list[np.ndarray]]:
+    """The curve's polyline (each piece turned to continue from the last) and its curved runs."""
+    pts = []
+    curved = []
+    for i, piece in enumerate(curve.pieces):
+        q = piece.flatten(tol)
+        if i == 1 and len(curve.pieces) > 1:
+            first = pts[0]
+            ends = (first[0], first[-1])
+            if min(np.hypot(*(q[0] - e)) for e in ends) > min(np.hypot(*(q[-1] - e)) for e in ends):
+                q = q[::-1]
+            if np.hypot(*(first[-1] - q[0])) > np.hypot(*(first[0] - q[0])):
+                pts[0] = first[::-1]
+        elif i > 1 and np.hypot(*(pts[-1][-1] - q[0])) > np.hypot(*(pts[-1][-1] - q[-1])):
+            q = q[::-1]
+        if piece.curved:
+            curved.append(q)
+        pts.append(q if i == 0 else q[1:])
+    return np.vstack(pts), curved
+
+
+def _ring_polygon(pts: np.ndarray) -> Polygon:
+    if len(pts) > 1 and np.allclose(pts[0], pts[-1], rtol=0, atol=0):
+        pts = pts[:-1]
+    return Polygon(pts) if len(pts) >= 3 else Polygon()
+
+
+class _Assembler:
+    def __init__(self, curves: list[Curve], *, tol: float, gap: float, where: str,
+                 report: ReadReport, role: str, frame: str) -> None:
+        self.curves = curves
+        self.tol = tol
+        self.gap = gap
+        self.where = where
+        self.report = report
+        self.role = role
+        self.frame = frame
+
+    # -- rings ------------------------------------------------------------------
+    def _closed_ring(self, c: Curve) -> _Ring | None:
+        pts, curved = _flatten(c, self.tol)
+        poly = _ring_polygon(pts)
+        if poly.is_empty or poly.area <= self.gap * max(poly.length, self.gap) * 0.5:
+            self.report.skip("contour", "degenerate (no area)")
+            return None
+        if not poly.is_valid:
+            poly = self._repair_self_intersection(poly, c.label)
+        return _Ring(poly, [c.label], set(c.specs), curved, c.group, c.fallback)
+
+    def _repair_self_intersection(self, poly: Polygon, label: str) -> Polygon:
+        why = explain_validity(poly)
+        fixed = shapely.make_valid(poly)
+        polys = sorted((g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon) and g.area > 0),
+                       key=lambda g: -g.area)
+        total = sum(g.area for g in polys)
+        if polys and polys[0].area >= (1.0 - 1e-3) * total:
+            main = Polygon(polys[0].exterior)
+            lost = abs(poly.area - main.area) + total - polys[0].area
+            self.report.repair(f"{self.where}: {label} crosses itself ({why}); kept its main loop "
+                               f"(area changed by {lost:.3g})")
+            return main
+        raise GeometryError(f"{self.where}: {label} crosses itself ({why}) into {len(polys)} loops "
+                            f"of comparable size; redraw it as separate closed contours")
+
+    def _snap_ends(self, open_curves: list[tuple[Curve, np.ndarray]]) -> None:
+        """Move chain ends that lie within the gap tolerance onto their common mean."""
+        if not open_curves:
+            return
+        ends = np.array([q for _, pts in open_curves for q in (pts[0], pts[-1])])
+        tree = shapely.STRtree(shapely.points(ends))
+        pairs = tree.query(shapely.points(ends), predicate="dwithin", distance=self.gap)
+        parent = list(range(len(ends)))
+
+        def find(i: int) -> int:
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+
+        for a, b in zip(*pairs):
+            ra, rb = find(int(a)), find(int(b))
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+        groups: dict[int, list[int]] = {}
+        for i in range(len(ends)):
+            groups.setdefault(find(i), []).append(i)
+        worst, where, closed = 0.0, None, 0
+        for idx in groups.values():
+            if len(idx) < 2:
+                continue
+            mean = ends[idx].mean(axis=0)
+            spread = float(np.max(np.hypot(*(ends[idx] - mean).T))) * 2
+            if spread > 0:
+                closed += 1
+                if spread > worst:
+                    worst, where = spread, mean
+            for i in idx:
+                _, pts = open_curves[i // 2]
+                pts[0 if i % 2 == 0 else -1] = mean
+        if closed and worst > 1e-9 * max(1.0, float(np.abs(ends).max())):
+            self.report.repair(f"{self.where}: closed {closed} gap(s) between pieces, the widest "
+                               f"{worst:.3g} at {_fmt(where)}")
+
+    def _chain_rings(self, open_curves: list[Curve]) -> list[_Ring]:
+        if not open_curves:
+            return []
+        flat = []
+        for c in open_curves:
+            pts, curved = _flatten(c, self.tol)
+            flat.append((c, pts, curved))
+        self._snap_ends([(c, pts) for c, pts, _ in flat])
+        lines = [LineString(pts) for _, pts, _ in flat if len(pts) >= 2 and LineString(pts).length > 0]
+        if not lines:
+            return []
+        noded = shapely.union_all(shapely.MultiLineString(lines) if len(lines) > 1 else lines[0])
+        faces, cuts, dangles, invalid = shapely.polygonize_full([noded])
+        rings = []
+        mids = shapely.points([pts[len(pts) // 2] if len(pts) > 2 else (pts[0] + pts[-1]) / 2
+                               for _, pts, _ in flat])
+        ftree = None
+        face_list = [f for f in getattr(faces, "geoms", []) if f.area > 0]
+        for f in face_list:
+            shell = Polygon(f.exterior)
+            if shell.area <= self.gap * shell.length * 0.5:
+                self.report.skip("sliver", "face thinner than the gap tolerance between pieces")
+                continue
+            near = np.nonzero(shapely.dwithin(mids, shell.exterior, self.gap * 2 + 1e-12))[0]
+            members = [flat[i] for i in near]
+            rings.append(_Ring(shell, [m[0].label for m in members][:6], set().union(*(m[0].specs for m in members)),
+                               [q for m in members for q in m[2]], members[0][0].group if members else "",
+                               all(m[0].fallback for m in members) if members else False))
+        del ftree
+        leftovers = [g for coll in (cuts, dangles, invalid) for g in getattr(coll, "geoms", []) if g.length > 0]
+        if leftovers:
+            rings.extend(self._close_or_report(leftovers, flat, mids))
+        return rings
+
+    def _close_or_report(self, leftovers, flat, mids) -> list[_Ring]:
+        """Open chains: closed when the gap is small against the chain (unambiguous), else reported."""
+        merged = shapely.line_merge(shapely.union_all(leftovers))
+        lines_all = np.array([LineString(pts) if len(pts) >= 2 else LineString([pts[0], pts[0]])
+                              for _, pts, _ in flat])
+        out = []
+        for chain in getattr(merged, "geoms", [merged]):
+            if chain.is_empty or chain.length <= 0:
+                continue
+            a, b = np.array(chain.coords[0]), np.array(chain.coords[-1])
+            near = [i for i in np.nonzero(shapely.dwithin(lines_all, chain, self.gap * 2 + 1e-12))[0]
+                    if chain.buffer(self.gap * 2 + 1e-12).covers(shapely.get_point(lines_all[i], 0))
+                    or chain.buffer(self.gap * 2 + 1e-12).covers(shapely.get_point(lines_all[i], -1))]
+            labels = [flat[i][0].label for i in near]
+            gapw = float(np.hypot(*(a - b)))
+            if chain.is_ring or (len(chain.coords) >= 4 and 0 < gapw <= 0.01 * chain.length
+                                  and not self._other_ends_near(a, b, leftovers, chain)):
+                poly = Polygon(chain.coords)
+                if poly.is_valid and poly.area > self.gap * chain.length:
+                    self.report.repair(f"{self.where}: closed an open chain of {len(labels)} piece(s) "
+                                       f"({', '.join(labels[:3])}) across a gap of {gapw:.3g} from "
+                                       f"{_fmt(a)} to {_fmt(b)}")
+                    out.append(_Ring(poly, labels[:6], set().union(*(flat[i][0].specs for i in near)),
+                                     [q for i in near for q in flat[i][2]],
+                                     flat[near[0]][0].group if len(near) else ""))
+                    continue
+            self.report.skip("open chain", "not closed: left out")
+            self.report.warn(f"{self.where}: left out an open chain of {len(labels)} piece(s) "
+                             f"({', '.join(labels[:3])}{', …' if len(labels) > 3 else ''}) from {_fmt(a)} "
+                             f"to {_fmt(b)}, gap {gapw:.3g}")
+        return out
+
+    @staticmethod
+    def _other_ends_near(a, b, leftovers, chain) -> bool:
+        r = float(np.hypot(*(a - b)))
+        for g in leftovers:
+            for p in (g.coords[0], g.coords[-1]):
+                p = np.array(p)
+                if g.equals(chain):
+                    continue
+                if min(np.hypot(*(p - a)), np.hypot(*(p - b))) < r * 0.999 and not chain.distance(Point(p)) < 1e-12:
+                    return True
+        return False
+
+    # -- nesting -----------------------------------------------------------------
+    def _dedupe(self, rings: list[_Ring]) -> list[_Ring]:
+        """A contour drawn twice is cut twice: keep one, report the other."""
+        if len(rings) < 2:
+            return rings
+        tree = shapely.STRtree([r.poly for r in rings])
+        drop = set()
+        for i, r in enumerate(rings):
+            if i in drop:
+                continue
+            band = self.gap * r.poly.length
+            for j in tree.query(r.poly):
+                j = int(j)
+                if j <= i or j in drop:
+                    continue
+                o = rings[j].poly
+                if abs(o.area - r.poly.area) <= band and o.symmetric_difference(r.poly).area <= band:
+                    drop.add(j)
+                    r.specs |= rings[j].specs
+                    self.report.repair(f"{self.where}: {self._name(rings[j])} repeats {self._name(r)} "
+                                       f"(drawn twice, would be cut twice); read once")
+        return [r for k, r in enumerate(rings) if k not in drop]
+
+    def _nest(self, rings: list[_Ring]) -> list[_Ring]:
+        rings.sort(key=lambda r: -r.poly.area)
+        polys = [r.poly for r in rings]
+        tree = shapely.STRtree(polys)
+        for i, r in enumerate(rings):
+            # candidates that may contain ring i: bigger rings whose box meets its box
+            for j in sorted(int(k) for k in tree.query(r.poly) if k < i):
+                if self._inside(r, rings[j]):
+                    r.parent = j  # the smallest container wins: later j are smaller
+            r.depth = 0 if r.parent is None else rings[r.parent].depth + 1
+        return rings
+
+    def _inside(self, inner: _Ring, outer: _Ring) -> bool:
+        a, b = inner.poly, outer.poly
+        if not a.boundary.intersects(b.boundary):
+            return b.contains(a.representative_point())
+        band = self.gap * a.length
+        common = a.intersection(b).area
+        if common <= band:
+            return False  # touching from outside
+        if a.area - common <= band:
+            return True  # inside, touching
+        x = a.boundary.intersection(b.boundary)
+        p = shapely.get_coordinates(x)[0]
+        raise GeometryError(
+            f"{self.where}: {self._name(inner)} crosses {self._name(outer)} at {_fmt(p)}: "
+            f"{common:.6g} of its area {a.area:.6g} lies inside; a hole must lie inside its outline"
+        )
+
+    @staticmethod
+    def _name(r: _Ring) -> str:
+        return r.labels[0] if len(r.labels) == 1 else f"the contour of {', '.join(r.labels[:3])}"
+
+    def _drop_frame(self, rings: list[_Ring]) -> list[_Ring]:
+        """A rectangle drawn around every other contour, in a layer/colour of its own, is a sheet frame."""
+        if self.frame == "keep" or len(rings) < 2:
+            return rings
+        top = [i for i, r in enumerate(rings) if r.depth == 0]
+        if len(top) != 1:
+            return rings
+        f = rings[top[0]]
+        rect = f.poly.minimum_rotated_rectangle
+        if abs(rect.area - f.poly.area) > 1e-6 * f.poly.area or len(shapely.simplify(f.poly, 0).exterior.coords) != 5:
+            return rings
+        others = [r.group for r in rings if r is not f]
+        if f.group in others or len(set(others)) == len(others):
+            return rings  # the frame must stand apart from parts that share a layer or colour
+        b = f.poly.bounds
+        self.report.repair(f"{self.where}: left out {f.labels[0]}, a {b[2] - b[0]:.6g} x {b[3] - b[1]:.6g} "
+                           f"rectangle drawn around all {len(rings) - 1} other contours in its own "
+                           f"{'layer' if self.where.lower().endswith('.dxf') else 'colour'} ({f.group or 'none'}): "
+                           f"read as a sheet frame, not a part (sheet_frame='keep' keeps it)")
+        self.report.skip("sheet frame", "rectangle around all parts")
+        keep = [r for r in rings if r is not f]
+        return self._nest([_Ring(r.poly, r.labels, r.specs, r.curved, r.group, r.fallback) for r in keep])
+
+    def _use_fallbacks(self, rings: list[_Ring]) -> list[_Ring]:
+        """HATCH boundaries count only where no outline ring coincides with them."""
+        outlines = [r for r in rings if not r.fallback]
+        out = list(outlines)
+        used = 0
+        for r in rings:
+            if not r.fallback:
+                continue
+            band = self.gap * r.poly.length + 1e-3 * r.poly.area
+            if any(o.poly.symmetric_difference(r.poly).area <= band for o in outlines
+                   if o.poly.intersects(r.poly)):
+                continue
+            out.append(r)
+            used += 1
+        if used:
+            self.report.warn(f"{self.where}: used {used} HATCH boundary path(s) as outlines: no outline drawn there")
+        return out
+
+    # -- regions -------------------------------------------------------------------
+    def run(self) -> list[Region]:
+        closed, open_ = [], []
+        for c in self.curves:
+            (closed if c.closed else open_).append(c)
+        rings = [r for r in (self._closed_ring(c) for c in closed) if r is not None]
+        rings += self._chain_rings([c for c in open_ if not c.fallback])
+        rings = self._dedupe(self._use_fallbacks(rings))
+        for k, r in enumerate(rings):
+            r.order = k
+        if not rings:
+            return []
+        rings = self._nest(rings)
+        if self.role == "parts":
+            rings = self._drop_frame(rings)
+        regions = []
+        for i, r in enumerate(rings):
+            if r.depth % 2:
+                continue
+            holes = [h for h in rings if h.parent == i]
+            shell = r.poly
+            if holes:
+                shell = shell.difference(shapely.union_all([h.poly for h in holes]))
+            members = [r] + holes
+            pieces = [g for g in getattr(shell, "geoms", [shell]) if isinstance(g, Polygon) and not g.is_empty]
+            if len(pieces) > 1:
+                self.report.warn(f"{self.where}: the holes of {self._name(r)} cut it into {len(pieces)} pieces; "
+                                 f"each is a part of its own")
+            for k, piece in enumerate(sorted(pieces, key=lambda g: -g.area)):
+                specs = set().union(*(m.specs for m in members))
+                curved = [q for m in members for q in m.curved]
+                order = (min(r.specs) if r.specs else 0, round(piece.bounds[0], 9), round(piece.bounds[1], 9), k)
+                regions.append(Region(piece, piece, tuple(sorted(specs)), tuple(r.labels), order,
+                                      curved=curved))
+        regions.sort(key=lambda g: g.order)
+        return regions
+
+
+def _conservative(region: Region, tol: float, role: str) -> Polygon:
+    """Grow a part (shrink a sheet) by ``tol`` along its curved pieces only."""
+    if not region.curved or tol <= 0:
+        return region.raw
+    bands = [LineString(q).buffer(tol, cap_style="square", join_style="mitre", mitre_limit=4.0)
+             for q in region.curved if len(q) >= 2]
+    band = shapely.union_all(bands)
+    if role == "parts":
+        g = shapely.union_all([region.raw, band])
+    else:
+        g = region.raw.difference(band)
+    polys = sorted((p for p in getattr(g, "geoms", [g]) if isinstance(p, Polygon) and not p.is_empty),
+                   key=lambda p: -p.area)
+    if not polys:
+        return region.raw
+    main = polys[0]
+    if role == "parts":
+        # a band may bridge a hole into nothing or leave specks: the outline stays one piece
+        main = Polygon(main.exterior, [i for i in main.interiors if Polygon(i).area > 0])
+    return main
+
+
+def assemble(curves: list[Curve], *, tol: float, gap: float, where: str, report: ReadReport,
+             role: str = "parts", frame: str = "auto") -> list[Region]:
+    """The parts (``role="parts"``) or sheets of a file's curves, in a stable order.
+
+    Raises GeometryError for a contour that crosses itself or another one in a
+    way no single repair explains; reports every repair and left-out piece.
+    """
+    if role not in ("parts", "sheets"):
+        raise InputError(f"unknown role {role!r}")
+    regions = _Assembler(curves, tol=tol, gap=gap, where=where, report=report, role=role, frame=frame).run()
+    for r in regions:
+        r.polygon = _conservative(r, tol, role)
+    return regions
+
+
+def regions_with_area(curves: list[Curve], coarse: list[Region], *, tol: float, gap: float, where: str,
+                      role: str, frame: str) -> None:
+    """Fill in each region's true area from a finer flattening of the same curves."""
+    scratch = ReadReport(where)
+    try:
+        fine = _Assembler(curves, tol=tol, gap=gap, where=where, report=scratch, role=role, frame=frame).run()
+    except InputError:
+        fine = []
+    if len(fine) == len(coarse) and all(
+        f.raw.intersects(c.raw.representative_point()) for f, c in zip(fine, coarse)
+    ):
+        pairs = zip(coarse, fine)
+    else:
+        pairs = []
+        for c in coarse:
+            p = c.raw.representative_point()
+            match = next((f for f in fine if f.raw.intersects(p)), None)
+            pairs.append((c, match))
+    for c, f in pairs:
+        c.area = float(f.raw.area) if f is not None else float(c.raw.area)

@@ -1,0 +1,73 @@
+"""What a format reader hands on: the entities of a file as specs and curves."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .contours import Curve
+from .native import EntitySpec, Unsupported
+from .pieces import pieces_of
+from .report import ReadReport
+
+__all__ = ["Drawing"]
+
+
+@dataclass
+class Drawing:
+    """A file's entities in its own frame and units, and the report so far."""
+
+    path: str
+    report: ReadReport
+    specs: list[EntitySpec] = field(default_factory=list)
+    curves: list[Curve] = field(default_factory=list)
+
+    def add(self, s: EntitySpec, label: str, group: str, what: str) -> bool:
+        """Add one entity as a curve; a piece that cannot be read is reported, not dropped."""
+        try:
+            pieces, closed = pieces_of(s)
+        except Unsupported as err:
+            self.report.skip(what, str(err))
+            return False
+        self.specs.append(s)
+        self.curves.append(Curve(pieces, closed, (len(self.specs) - 1,), label, group))
+        return True
+
+    def add_group(self, specs: list[EntitySpec], label: str, group: str, what: str, fallback: bool,
+                  closed: bool = True) -> bool:
+        """Several entities that together form one boundary (a HATCH path, an SVG subpath)."""
+        pieces = []
+        idx = []
+        for s in specs:
+            try:
+                p, _ = pieces_of(s)
+            except Unsupported as err:
+                self.report.skip(what, str(err))
+                return False
+            pieces += p
+        for s in specs:
+            self.specs.append(s)
+            idx.append(len(self.specs) - 1)
+        if pieces:
+            self.curves.append(Curve(pieces, closed, tuple(idx), label, group, fallback))
+        return bool(pieces)
+
+    def extent(self) -> float:
+        """The diameter of the bounding box of all curves (coarsely flattened)."""
+        pts = []
+        for c in self.curves:
+            for p in c.pieces:
+                pts.append(p.flatten(float("inf")) if not p.curved else _coarse(p))
+        if not pts:
+            return 0.0
+        a = np.vstack(pts)
+        lo, hi = a.min(axis=0), a.max(axis=0)
+        return float(np.hypot(*(hi - lo)))
+
+
+def _coarse(p) -> np.ndarray:
+    try:
+        return p.flatten(max(1e-9, float(np.hypot(*(p.end - p.start))) * 0.1 + 1e-9))
+    except Exception:  # noqa: BLE001
+        return np.array([p.start, p.end])

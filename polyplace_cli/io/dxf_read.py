@@ -1,0 +1,207 @@
+"""DXF in: model-space entities, blocks exploded, annotations skipped, units from the file's own bytes.
+
+Facts this relies on (IO-NOTES.md): ``LWPolyline.vertices()`` drops bulges
+(specs keep them); ezdxf invents a header with ``$INSUNITS = 6`` for files
+that have none, so units are taken only when the file's bytes hold
+``$INSUNITS``; ``virtual_entities()`` would decompose DIMENSIONs into LINEs,
+so types are skipped before any INSERT is exploded, and entities on layer
+``0`` inside a block take the layer of their INSERT.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from ..errors import InputError
+from .drawing import Drawing
+from .native import Unsupported, snapshot, specs_from_path
+from .report import ReadReport
+from .units import INSUNITS, normalize_units
+
+__all__ = ["read_dxf", "SKIP_TYPES"]
+
+#: entity types left out before blocks are exploded, with the reason reported
+SKIP_TYPES: dict[str, str] = {
+    **dict.fromkeys(("TEXT", "MTEXT", "ATTRIB", "ATTDEF", "SHAPE"), "text"),
+    **dict.fromkeys(("DIMENSION", "ARC_DIMENSION", "LARGE_RADIAL_DIMENSION", "LEADER", "MLEADER",
+                     "MULTILEADER", "TOLERANCE"), "annotation"),
+    **dict.fromkeys(("XLINE", "RAY"), "construction line (infinite)"),
+    "POINT": "point",
+    **dict.fromkeys(("SOLID", "TRACE", "3DFACE", "MESH", "3DSOLID", "REGION", "BODY", "SURFACE",
+                     "IMAGE", "WIPEOUT", "OLE2FRAME", "OLEFRAME", "VIEWPORT", "UNDERLAY", "PDFUNDERLAY",
+                     "DWFUNDERLAY", "DGNUNDERLAY", "ACAD_TABLE", "HELIX", "LIGHT", "SUN"), "not cut geometry"),
+}
+
+_MAX_DEPTH = 16
+
+
+def _load(path: Path, report: ReadReport):
+    import ezdxf
+    from ezdxf import recover
+
+    try:
+        return ezdxf.readfile(str(path))
+    except IOError as err:
+        raise InputError(f"{path}: cannot read the file ({err})") from None
+    except Exception as first:  # noqa: BLE001 - any structure error: try the recover loader
+        try:
+            doc, auditor = recover.readfile(str(path))
+        except Exception as err:  # noqa: BLE001
+            raise InputError(f"{path}: not a readable DXF file ({type(first).__name__}: {first}; "
+                             f"recover mode: {err})") from None
+        fixes = len(auditor.fixes)
+        report.repair(f"{path}: damaged file ({type(first).__name__}: {first}); read in recover mode, "
+                      f"{fixes} fix(es)")
+        if auditor.has_errors:
+            report.warn(f"{path}: {len(auditor.errors)} unrecoverable error(s) left: "
+                        + "; ".join(str(e.message) for e in auditor.errors[:3]))
+        return doc
+
+
+def _own_insunits(raw: bytes) -> bool:
+    head = raw[: raw.find(b"ENDSEC")] if b"ENDSEC" in raw else raw
+    return b"$INSUNITS" in head
+
+
+def _units(path: Path, doc, raw: bytes, units: str | None, report: ReadReport) -> None:
+    code = None
+    if _own_insunits(raw):
+        try:
+            code = int(doc.header.get("$INSUNITS", 0))
+        except (TypeError, ValueError):
+            code = None
+    if code in INSUNITS:
+        report.units, report.units_source = INSUNITS[code], "$INSUNITS"
+        if units is not None and normalize_units(units) != report.units:
+            report.warn(f"{path}: the file declares {report.units} ($INSUNITS = {code}); --units {units} ignored")
+        return
+    said = "$INSUNITS = 0 (unitless)" if code == 0 else (
+        f"$INSUNITS = {code}, not a length unit polyplace knows" if code is not None else "no $INSUNITS")
+    if units is not None:
+        report.units, report.units_source = normalize_units(units), "--units"
+    else:
+        report.units, report.units_source = "mm", "assumed"
+        report.warn(f"{path}: {said}; assumed mm (give --units to change)")
+
+
+class _Walker:
+    def __init__(self, doc, drawing: Drawing, layer_re) -> None:
+        self.doc = doc
+        self.d = drawing
+        self.r = drawing.report
+        self.layer_re = layer_re
+        self.used: set[str] = set()
+        self.hatches = []
+
+    def layer_ok(self, layer: str, insert: bool = False) -> bool:
+        """Off and frozen layers hide everything; --layer picks the layers of cut entities, not of INSERTs."""
+        if layer in self.r.layers_skipped and not (insert and self.r.layers_skipped[layer].startswith("not")):
+            return False
+        lay = self.doc.layers.get(layer) if self.doc.layers.has_entry(layer) else None
+        why = None
+        if lay is not None and lay.is_frozen():
+            why = "frozen"
+        elif lay is not None and lay.is_off():
+            why = "off"
+        elif self.layer_re is not None and not insert and not self.layer_re.fullmatch(layer):
+            why = "not selected by --layer"
+        if why:
+            self.r.layers_skipped[layer] = why
+            return False
+        return True
+
+    def walk(self, e, layer: str, where: str, depth: int) -> None:
+        t = e.dxftype()
+        own = str(e.dxf.get("layer", "0"))
+        eff = layer if (own == "0" and layer) else own
+        if t in SKIP_TYPES:
+            self.r.skip(t, SKIP_TYPES[t])
+            return
+        if not self.layer_ok(eff, insert=(t == "INSERT")):
+            self.r.skip(t, f"on layer {eff!r}, {self.r.layers_skipped[eff]}")
+            return
+        handle = e.dxf.get("handle") or "?"
+        label = f"{t} #{handle}{where} on layer {eff!r}"
+        if t == "INSERT":
+            self.insert(e, eff, label, depth)
+            return
+        if t == "HATCH":
+            self.hatches.append((e, eff, label))
+            return
+        if t == "CIRCLE" and not float(e.dxf.get("radius", 0.0)) > 0:
+            self.r.skip(t, "zero radius")
+            return
+        try:
+            s = snapshot(e)
+        except Unsupported as err:
+            self.r.skip(t, str(err))
+            return
+        s = s.with_attribs(layer=eff)
+        s = type(s)(s.dxftype, s.attribs, s.points, s.control_points, s.knots, s.weights, s.fit_points,
+                    str(handle) if not where else f"{handle}{where}")
+        if self.d.add(s, label, eff, t):
+            self.used.add(eff)
+
+    def insert(self, e, layer: str, label: str, depth: int) -> None:
+        if depth >= _MAX_DEPTH:
+            raise InputError(f"{label}: blocks nested deeper than {_MAX_DEPTH} levels (a block that inserts itself?)")
+        for a in getattr(e, "attribs", []):
+            self.r.skip("ATTRIB", "text")
+        inserts = list(e.multi_insert()) if e.mcount > 1 else [e]
+        name = e.dxf.get("name", "?")
+        for ins in inserts:
+            try:
+                children = list(ins.virtual_entities(skipped_entity_callback=self._skipped))
+            except Exception as err:  # noqa: BLE001 - ezdxf raises on broken blocks
+                raise InputError(f"{label}: cannot explode block {name!r} ({err})") from None
+            for v in children:
+                self.walk(v, layer, f" in block {name!r} (INSERT #{e.dxf.get('handle') or '?'})", depth + 1)
+
+    def _skipped(self, entity, reason: str) -> None:
+        self.r.skip(entity.dxftype(), f"cannot transform inside a block ({reason})")
+
+    def add_hatches(self) -> None:
+        from ezdxf.path import from_hatch_boundary_path
+
+        for h, layer, label in self.hatches:
+            ocs = h.ocs()
+            elevation = float(h.dxf.elevation[2]) if h.dxf.hasattr("elevation") else 0.0
+            for k, bp in enumerate(h.paths):
+                if bp.path_type_flags & 8:  # a text box: not a boundary anyone cuts
+                    self.r.skip("HATCH text box", "annotation")
+                    continue
+                try:
+                    p = from_hatch_boundary_path(bp, ocs, elevation)
+                except Exception as err:  # noqa: BLE001
+                    self.r.skip("HATCH", f"unreadable boundary ({err})")
+                    continue
+                specs = specs_from_path(p, {"layer": layer}, label=f"{h.dxf.get('handle')}.{k}")
+                if specs and self.d.add_group(specs, f"{label} boundary {k + 1}", layer, "HATCH", True):
+                    self.used.add(layer)
+
+
+def read_dxf(path: str | Path, *, units: str | None = None, layer: str | None = None) -> Drawing:
+    """The model-space curves of a DXF file, in the file's frame and units."""
+    path = Path(path)
+    report = ReadReport(str(path), format="dxf")
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise InputError(f"{path}: cannot read the file ({err.strerror})") from None
+    doc = _load(path, report)
+    _units(path, doc, raw, units, report)
+    try:
+        layer_re = re.compile(layer, re.IGNORECASE) if layer else None
+    except re.error as err:
+        raise InputError(f"--layer {layer!r}: not a regular expression ({err})") from None
+    d = Drawing(str(path), report)
+    w = _Walker(doc, d, layer_re)
+    for e in doc.modelspace():
+        w.walk(e, "", "", 0)
+    w.add_hatches()
+    paper = sum(len(lay) for lay in doc.layouts if not lay.is_modelspace)
+    if paper:
+        report.skip("paper space", "only model space is read", paper)
+    report.layers_used = sorted(w.used)
+    return d
