@@ -256,6 +256,31 @@ def _materialize(task: Task, root: Path) -> Job:
 # --------------------------------------------------------------------------- client side
 
 
+def _refuse_unsafe_folders(tasks: list[Task], out: Path) -> tuple[list[Task], list[JobResult]]:
+    """Tasks whose folder ``out/<job>`` is safe to replace, and INVALID results for the others.
+
+    A results folder must not hold any job's input, and an existing folder
+    is replaced only when it is an earlier result (it holds a layout.json).
+    """
+    inputs = [f.resolve() for t in tasks for f in (t.job.path, *t.job.input_files())]
+    safe: list[Task] = []
+    refused: list[JobResult] = []
+    for t in tasks:
+        final = (out / t.name).resolve()
+        why = None
+        clash = next((f for f in inputs if f == final or final in f.parents), None)
+        if clash is not None:
+            why = f"its results folder {out / t.name} would hold the input {clash}: choose another --out"
+        elif final.exists() and not (final.is_dir() and (final / "layout.json").is_file()
+                                     or final.is_dir() and not any(final.iterdir())):
+            why = f"{out / t.name} exists and is no earlier result (no layout.json): refusing to replace it"
+        if why is None:
+            safe.append(t)
+        else:
+            refused.append(JobResult(t.index, t.name, str(t.job.path), Status.INVALID, message=why, attempts=0))
+    return safe, refused
+
+
 def write_job_files(out: Path, result: JobResult) -> None:
     """Put ``result.files`` in ``out/<name>/`` whole or not at all.
 
@@ -339,6 +364,8 @@ def run_batch(
     if workers is not None and workers < 1:
         raise InputError(f"--workers: expected a whole number ≥ 1, got {workers}")
     tasks, invalid = make_tasks(jobs, out, send_inputs=scheduler is not None)
+    tasks, refused = _refuse_unsafe_folders(tasks, out)
+    invalid += refused
     total = len(tasks) + len(invalid)
     results: dict[int, JobResult] = {}
     report = BatchReport([], out, 0, scheduler or "local")

@@ -129,3 +129,21 @@ def test_unreachable_scheduler_is_an_input_error(tmp_path, monkeypatch):
     monkeypatch.setattr(dist, "CONNECT_TIMEOUT", 1)
     with pytest.raises(InputError, match="cannot reach a Dask scheduler"):
         run_batch([job], tmp_path / "out", scheduler="tcp://127.0.0.1:9")
+
+
+def test_results_never_replace_inputs_or_foreign_folders(tmp_path):
+    parts = tmp_path / "parts"
+    parts.mkdir()
+    (parts / "a.dxf").write_text("")
+    job = tmp_path / "parts.toml"  # its folder would be tmp_path/parts, the input folder
+    job.write_text('[sheet]\nsize = [100, 100]\n[[parts]]\nsource = "parts/a.dxf"\n')
+    other = tmp_path / "notes.toml"
+    other.write_text('[sheet]\nsize = [100, 100]\n[[parts]]\nsource = "parts/a.dxf"\n')
+    (tmp_path / "notes").mkdir()
+    (tmp_path / "notes" / "todo.txt").write_text("mine")
+    report = run_batch([job, other], tmp_path, workers=1)
+    assert [r.status for r in report.results] == [Status.INVALID, Status.INVALID]
+    assert "would hold the input" in report.results[0].message
+    assert "refusing to replace" in report.results[1].message
+    assert (parts / "a.dxf").exists() and (tmp_path / "notes" / "todo.txt").read_text() == "mine"
+    assert report.exit_code == 2
