@@ -1,0 +1,447 @@
+"""The free placement space under translation and rotation (ALGORITHM.md §5, paper §3.2, §4.2).
+
+For every contact C (pruned by the direction test, restricted to the arc of
+θ where it passes it) the θ-sweep of ``rotation_sweep`` gives the faces of
+``Φ(C)`` and the free triple contacts involving C. This module puts the
+contacts together:
+
+- **adjacency** (§4.2): type 1 between consecutive faces of one contact that
+  share an interval at a slab boundary; type 2 between faces of two contacts
+  C, C' bounded by the double-contact curve (C, C') over a common angle
+  range (the sorted lists L(C), L(C') merged);
+- **feasibility**: constant on each connected piece, so one test per
+  connected component of the adjacency graph (every face is tested and
+  compared when ``POLYPLACE_STRICT`` is set, as in the tests);
+- **vertices**: the free triple contacts, each with its three contacts,
+  de-duplicated across the three contacts' sweeps and kept where feasible;
+- ``RotationalFreeSpace.slice(θ)``: the cross-section, which must equal the
+  fixed-angle free space at θ;
+- ``bottom_left_rotating``: the nesting heuristic's extreme point over all
+  angles, sweeping contacts in order of a lower bound of the objective and
+  stopping early.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InternalError
+from ..geometry import Shape, Tolerance
+from .feasibility import AllowedRegion
+from .rotation_contacts import ContactBuilder, ContactData
+from .rotation_slice import assemble_slice
+from .rotation_sweep import ContactSweep, faces_of_contact
+from .rotation_types import Curve, CurveKind, Face
+from .types import Contact, FreeSpaceSlice, FreeVertex, ObstacleSet
+
+__all__ = ["RotationalFreeSpace", "rotational_free_space", "bottom_left_rotating", "Face", "Curve", "CurveKind"]
+
+FULL_TURN = (0.0, 2.0 * math.pi)
+
+
+def _strict() -> bool:
+    return os.environ.get("POLYPLACE_STRICT", "") not in ("", "0")
+
+
+def _contact_key(c: Contact):
+    return (c.kind.value, c.part_ring, c.part_index, c.obstacle_ring, c.obstacle_index)
+
+
+@dataclass(eq=False)
+class RotationalFreeSpace:
+    """The boundary of the free space in ``(θ, x, y)``: faces, free triple contacts, adjacency."""
+
+    part: Shape
+    obstacles: ObstacleSet
+    tol: Tolerance
+    angle_range: tuple[float, float]
+    faces: list[Face] = field(default_factory=list)
+    vertices: list[FreeVertex] = field(default_factory=list)
+    adjacency: list[tuple[int, int, int]] = field(default_factory=list)  # (face, face, type 1 or 2)
+    stats: dict = field(default_factory=dict)
+    _allowed: AllowedRegion | None = None
+
+    @property
+    def allowed(self) -> AllowedRegion:
+        if self._allowed is None:
+            self._allowed = AllowedRegion(self.obstacles, self.tol)
+        return self._allowed
+
+    @property
+    def feasible_faces(self) -> list[Face]:
+        return [f for f in self.faces if f.feasible]
+
+    @property
+    def is_empty(self) -> bool:
+        return not self.feasible_faces
+
+    def critical_angles(self) -> np.ndarray:
+        """Every angle where some face starts or ends (sorted)."""
+        t = [f.theta_lo for f in self.faces] + [f.theta_hi for f in self.faces]
+        return np.unique(np.asarray(t, dtype=float))
+
+    def slice(self, theta: float) -> FreeSpaceSlice:
+        """The cross-section at ``theta``: regions, exact-fit segments and points, double contacts."""
+        return assemble_slice(float(theta), self.faces, self.part, self.allowed, self.tol)
+
+    def to_json(self) -> dict:
+        """The ``faces`` and ``vertices`` parts of the free-space JSON (INTERFACE.md), feasible ones only."""
+        return {
+            "faces": [f.to_json() for f in self.feasible_faces],
+            "vertices": [
+                {"angle_deg": math.degrees(v.angle), "x": v.x, "y": v.y, "contacts": [c.to_json() for c in v.contacts]}
+                for v in self.vertices
+            ],
+        }
+
+    def bottom_left(self) -> FreeVertex | None:
+        """The extreme feasible point of this (already built) free space; see ``bottom_left_rotating``."""
+        best = _Best(self.part, self.tol)
+        best.consider_faces(self.feasible_faces, None)
+        for v in self.vertices:
+            best.offer_vertex(v)
+        return best.result()
+
+
+# -- building -----------------------------------------------------------------------
+def _sweep_contact(builder: ContactBuilder, cd: ContactData, lo: float, hi: float, tol: Tolerance, stats: dict):
+    arcs = cd.arcs(lo, hi, tol.angle)
+    arcs = [(a, b) for a, b in arcs if b > a + tol.angle]
+    if not arcs:
+        return [], []
+    sw = ContactSweep(builder, cd, tol)
+    events = sw.pair_events()
+    faces, verts = [], []
+    for a, b in arcs:
+        leaves = sw.sweep(a, b, events)
+        fs, vs = faces_of_contact(sw, leaves, tol)
+        faces.extend(fs)
+        verts.extend(vs)
+    stats["contacts_swept"] += 1
+    stats["pairs"] += sw.K
+    stats["slabs"] += sw.slab_count
+    stats["quartics"] += sw.quartics
+    return faces, verts
+
+
+def _dedupe_vertices(raw, tol: Tolerance) -> list[tuple[float, float, float, set]]:
+    """One vertex per triple contact (each is found by the sweeps of up to three contacts)."""
+    out: list[list] = []
+    cell_t, cell_p = 1e-6, 1e3 * tol.position
+    grid: dict[tuple[int, int, int], list[int]] = {}
+    for theta, x, y, contacts in sorted(raw, key=lambda v: v[0]):
+        kt, kx, ky = int(theta // cell_t), int(x // cell_p), int(y // cell_p)
+        hit = None
+        for dt in (-1, 0, 1):
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    for i in grid.get((kt + dt, kx + dx, ky + dy), ()):
+                        t2, x2, y2, _ = out[i]
+                        if abs(t2 - theta) <= cell_t and math.hypot(x2 - x, y2 - y) <= cell_p:
+                            hit = i
+                            break
+                    if hit is not None:
+                        break
+                if hit is not None:
+                    break
+        if hit is None:
+            grid.setdefault((kt, kx, ky), []).append(len(out))
+            out.append([theta, x, y, set(contacts)])
+        else:
+            out[hit][3].update(contacts)
+    return [tuple(v) for v in out]
+
+
+class _UnionFind:
+    def __init__(self, n):
+        self.p = list(range(n))
+
+    def find(self, a):
+        while self.p[a] != a:
+            self.p[a] = self.p[self.p[a]]
+            a = self.p[a]
+        return a
+
+    def union(self, a, b):
+        ra, rb = self.find(a), self.find(b)
+        if ra != rb:
+            self.p[max(ra, rb)] = min(ra, rb)
+
+
+def _face_mid(face: Face) -> tuple[float, np.ndarray]:
+    theta = 0.5 * (face.theta_lo + face.theta_hi)
+    p0, p1 = face.segment(theta)
+    return theta, 0.5 * (p0 + p1)
+
+
+def _adjacency(faces: list[Face], builder: ContactBuilder, cds: dict, tol: Tolerance) -> list[tuple[int, int, int]]:
+    """Type 1 (within a contact, across a slab boundary) and type 2 (along a double-contact curve)."""
+    out = []
+    # type 1
+    starts: dict[tuple, list[int]] = {}
+    for i, f in enumerate(faces):
+        starts.setdefault((f.contact, f.theta_lo), []).append(i)
+    for i, f in enumerate(faces):
+        for j in starts.get((f.contact, f.theta_hi), ()):
+            if j == i:
+                continue
+            g = faces[j]
+            th = f.theta_hi
+            a0, a1 = sorted(float(np.clip(v, 0, 1)) for v in (f.low.value(th), f.up.value(th)))
+            b0, b1 = sorted(float(np.clip(v, 0, 1)) for v in (g.low.value(th), g.up.value(th)))
+            slack = 1e-9
+            if a0 <= b1 + slack and b0 <= a1 + slack:
+                out.append((i, j, 1))
+    # type 2: the lists L(C), L(C') of faces bounded by the double contact (C, C')
+    lists: dict[frozenset, list[tuple[int, int]]] = {}
+    for i, f in enumerate(faces):
+        for side, curve in ((0, f.low), (1, f.up)):
+            if curve.kind == CurveKind.RATIO:
+                partners = (curve.contact,)
+            else:
+                partners = builder.neighbours_at_end(cds[f.contact], 0 if curve.kind == CurveKind.ZERO else 1)
+            for c in partners:
+                if c is not None and c != f.contact:
+                    lists.setdefault(frozenset((f.contact, c)), []).append((i, side))
+    ptol = 1e3 * tol.position
+    for key, entries in lists.items():
+        if len(entries) < 2:
+            continue
+        entries.sort(key=lambda e: faces[e[0]].theta_lo)
+        for ai in range(len(entries)):
+            i, si = entries[ai]
+            fi = faces[i]
+            for bi in range(ai + 1, len(entries)):
+                j, sj = entries[bi]
+                fj = faces[j]
+                if fj.theta_lo > fi.theta_hi + tol.angle:
+                    break
+                if fj.contact == fi.contact:
+                    continue
+                lo, hi = max(fi.theta_lo, fj.theta_lo), min(fi.theta_hi, fj.theta_hi)
+                if hi < lo - tol.angle:
+                    continue
+                th = 0.5 * (lo + hi)
+                pi = fi.segment(th)[si]
+                pj = fj.segment(th)[sj]
+                if math.hypot(*(pi - pj)) <= ptol:
+                    out.append((i, j, 2))
+    return out
+
+
+def _decide_feasibility(faces: list[Face], adjacency, allowed: AllowedRegion, part: Shape, strict: bool) -> int:
+    """One feasibility test per connected piece; returns the number of tests made."""
+    uf = _UnionFind(len(faces))
+    for i, j, _ in adjacency:
+        uf.union(i, j)
+    verdict: dict[int, bool] = {}
+    tests = 0
+    for i, f in enumerate(faces):
+        r = uf.find(i)
+        if r not in verdict:
+            th, u = _face_mid(faces[r])
+            verdict[r] = bool(allowed.contains(part, th, u[None, :])[0])
+            tests += 1
+        f.feasible = verdict[r]
+    if strict:
+        for i, f in enumerate(faces):
+            th, u = _face_mid(f)
+            own = bool(allowed.contains(part, th, u[None, :])[0])
+            if own != f.feasible:
+                raise InternalError(
+                    f"feasibility is not constant on a connected piece: face {i} ({f.contact}, "
+                    f"θ in [{f.theta_lo:.9f}, {f.theta_hi:.9f}]) tests {own}, its piece {f.feasible}")
+    return tests
+
+
+def rotational_free_space(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
+                          angle_range: tuple[float, float] = FULL_TURN) -> RotationalFreeSpace:
+    """Every face and free triple contact of the free space of ``part`` over ``angle_range`` (radians)."""
+    lo, hi = float(angle_range[0]), float(angle_range[1])
+    if not hi >= lo:
+        raise ValueError(f"angle_range must be increasing, got {angle_range!r}")
+    hi = min(hi, lo + 2 * math.pi)
+    t0 = time.perf_counter()
+    builder = ContactBuilder(part, obstacles, tol)
+    contacts = builder.contacts()
+    stats = {"contacts": len(contacts), "contacts_swept": 0, "pairs": 0, "slabs": 0, "quartics": 0}
+    faces: list[Face] = []
+    raw_vertices = []
+    for cd in contacts:
+        fs, vs = _sweep_contact(builder, cd, lo, hi, tol, stats)
+        faces.extend(fs)
+        raw_vertices.extend(vs)
+    t1 = time.perf_counter()
+    for i, f in enumerate(faces):
+        f.index = i
+    cds = {cd.contact: cd for cd in contacts}
+    adjacency = _adjacency(faces, builder, cds, tol)
+    for i, j, _ in adjacency:
+        faces[i].neighbours.append(j)
+        faces[j].neighbours.append(i)
+    rfs = RotationalFreeSpace(part, obstacles, tol, (lo, hi), faces, [], adjacency, stats)
+    t2 = time.perf_counter()
+    stats["feasibility_tests"] = _decide_feasibility(faces, adjacency, rfs.allowed, part, _strict())
+    vertices = []
+    for theta, x, y, cs in _dedupe_vertices(raw_vertices, tol):
+        if rfs.allowed.contains(part, theta, np.array([[x, y]]))[0]:
+            vertices.append(FreeVertex(x, y, tuple(sorted(cs, key=_contact_key)), theta))
+    rfs.vertices = vertices
+    t3 = time.perf_counter()
+    stats.update(faces=len(faces), feasible_faces=len(rfs.feasible_faces), vertices=len(vertices),
+                 seconds_sweep=t1 - t0, seconds_adjacency=t2 - t1, seconds_feasibility=t3 - t2)
+    return rfs
+
+
+# -- bottom-left under rotation ---------------------------------------------------------
+class _Best:
+    """The running best placement for bottom-left: least max x of the placed part, then least max y."""
+
+    def __init__(self, part: Shape, tol: Tolerance, allowed: AllowedRegion | None = None):
+        self.part = part
+        self.tol = tol
+        self.allowed = allowed
+        self.outer = part.outer
+        self.xtol = 16 * tol.position
+        self.best: tuple[float, float] | None = None
+        self.vertex: FreeVertex | None = None
+
+    def objective(self, theta, ux, uy):
+        theta = np.atleast_1d(np.asarray(theta, dtype=float))
+        c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
+        X = c * self.outer[None, :, 0] - s * self.outer[None, :, 1]
+        Y = s * self.outer[None, :, 0] + c * self.outer[None, :, 1]
+        return X.max(axis=1) + ux, Y.max(axis=1) + uy
+
+    def better(self, x, y) -> bool:
+        if self.best is None:
+            return True
+        bx, by = self.best
+        return x < bx - self.xtol or (x <= bx + self.xtol and y < by)
+
+    def offer(self, theta, px, py, contacts, check: bool) -> bool:
+        ox, oy = self.objective(theta, px, py)
+        ox, oy = float(ox[0]), float(oy[0])
+        if not self.better(ox, oy):
+            return False
+        if check and not self.allowed.contains(self.part, theta, np.array([[px, py]]))[0]:
+            return False
+        self.best = (ox, oy)
+        self.vertex = FreeVertex(float(px), float(py), tuple(contacts), float(theta))
+        return True
+
+    def offer_vertex(self, v: FreeVertex, check: bool = False) -> None:
+        self.offer(v.angle, v.x, v.y, v.contacts, check)
+
+    def consider_faces(self, faces: list[Face], check: AllowedRegion | None) -> None:
+        """Candidates on each face: its corners at both ends of its angle range and the least
+        objective along each bounding curve (sampled, then refined by golden section)."""
+        cands = []
+        for f in faces:
+            if f.is_degenerate:
+                thetas = np.array([f.theta_lo])
+            else:
+                thetas = np.linspace(f.theta_lo, f.theta_hi, 9)
+            for side, curve in ((0, f.low), (1, f.up)):
+                pts = np.array([f.segment(t)[side] for t in thetas])
+                ox, oy = self.objective(thetas, pts[:, 0], pts[:, 1])
+                i = int(np.argmin(ox))
+                cands.append((float(ox[i]), float(oy[i]), f, side, thetas, i))
+        cands.sort(key=lambda c: (c[0], c[1]))
+        for ox, oy, f, side, thetas, i in cands:
+            if self.best is not None and ox > self.best[0] + self.xtol + 1e-6 * max(1.0, abs(self.best[0])):
+                break
+            theta = thetas[i]
+            if len(thetas) > 1:
+                theta = self._refine(f, side, thetas[max(i - 1, 0)], thetas[min(i + 1, len(thetas) - 1)])
+            for t in {float(thetas[i]), float(theta)}:
+                p = f.segment(t)[side]
+                curve = f.low if side == 0 else f.up
+                contacts = (f.contact,) + ((curve.contact,) if curve.contact is not None else ())
+                self.offer(t, p[0], p[1], contacts, check is not None)
+
+    def _refine(self, f: Face, side: int, a: float, b: float, iterations: int = 40) -> float:
+        g = (math.sqrt(5) - 1) / 2
+
+        def obj(t):
+            p = f.segment(t)[side]
+            return float(self.objective(t, p[0], p[1])[0][0])
+
+        c, d = b - g * (b - a), a + g * (b - a)
+        fc, fd = obj(c), obj(d)
+        for _ in range(iterations):
+            if b - a <= self.tol.angle:
+                break
+            if fc < fd:
+                b, d, fd = d, c, fc
+                c = b - g * (b - a)
+                fc = obj(c)
+            else:
+                a, c, fc = c, d, fd
+                d = a + g * (b - a)
+                fd = obj(d)
+        return 0.5 * (a + b)
+
+    def result(self) -> FreeVertex | None:
+        return self.vertex
+
+
+def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData]) -> np.ndarray:
+    """A lower bound of the placed part's max x over every placement of each contact.
+
+    With ``M(θ) = max_j (R_θ I_j)_x``: a vertex–edge contact places the part's
+    max x at ``(A + ξ(B − A))_x + M(θ) − (R_θ I_J)_x``, an edge–vertex contact
+    at ``E_S,x + M(θ) − (R_θ P)_x`` for P on the part edge (linear in P, so
+    least at an end). ``h_J = min_θ (M(θ) − (R_θ I_J)_x)`` is sampled finely
+    and lowered by its Lipschitz slack.
+    """
+    pts = builder.P.points
+    outer = builder.part.outer
+    th = np.linspace(0, 2 * math.pi, 721)[:-1]
+    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+    M = (c * outer[None, :, 0] - s * outer[None, :, 1]).max(axis=1)  # (T,)
+    xj = c * pts[None, :, 0] - s * pts[None, :, 1]  # (T, V)
+    reach = np.hypot(*(outer[None, :, :] - pts[:, None, :]).transpose(2, 0, 1)).max(axis=1)
+    h = (M[:, None] - xj).min(axis=0) - reach * (math.pi / 720) - 1e-12
+    out = np.empty(len(contacts))
+    for i, cd in enumerate(contacts):
+        if cd.contact.kind.value == "vertex-edge":
+            out[i] = cd.x_lower + h[cd.part_vertex]
+        else:
+            out[i] = cd.x_lower + min(h[cd.part_vertex], h[builder.P.next[cd.part_vertex]])
+    return out
+
+
+def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
+                         angle_range: tuple[float, float] = FULL_TURN) -> FreeVertex | None:
+    """The feasible placement minimizing the placed part's max x, then max y, over all angles.
+
+    Candidates are the free triple contacts, the corners of every face at the
+    ends of its angle range, and the least objective along each bounding curve.
+    Contacts are swept in order of a lower bound of the objective and the
+    search stops once no later contact can beat the best feasible candidate.
+    """
+    lo, hi = float(angle_range[0]), float(angle_range[1])
+    hi = min(hi, lo + 2 * math.pi)
+    builder = ContactBuilder(part, obstacles, tol)
+    contacts = builder.contacts()
+    if not contacts:
+        return None
+    bounds = _lower_bounds(builder, contacts)
+    order = np.argsort(bounds, kind="stable")
+    allowed = AllowedRegion(obstacles, tol)
+    best = _Best(part, tol, allowed)
+    stats = {"contacts_swept": 0, "pairs": 0, "slabs": 0, "quartics": 0}
+    for i in order:
+        if best.best is not None and bounds[i] > best.best[0] + best.xtol:
+            break
+        faces, verts = _sweep_contact(builder, contacts[i], lo, hi, tol, stats)
+        best.consider_faces(faces, allowed)
+        for theta, x, y, cs in verts:
+            best.offer(theta, x, y, cs, True)
+    return best.result()

@@ -1,0 +1,306 @@
+"""Contacts under rotation and their constraints as cs forms (ALGORITHM.md §2, §3, §5, §6).
+
+For a contact C the placements are parametrized by ``(θ, ξ)``:
+
+    u(θ, ξ) = U0 + R_θ U1 + ξ (e + R_θ f)
+
+- vertex–edge ``(I_J, [A, B])``: ``U0 = A, U1 = −I_J, e = B − A, f = 0``;
+- edge–vertex ``(E_S, [A, B])`` with A, B on I: ``U0 = E_S, U1 = −A, e = 0, f = −(B − A)``.
+
+For another edge pair ``(j, k)`` write ``v = u − E_k + R_θ I_j = s d − t w`` with
+``d = E_{k+1} − E_k`` and ``w = R_θ (I_{j+1} − I_j)``; the pair collides where
+``0 < s, t < 1``, i.e. with ``D = d × w`` and ``σ = sign D``:
+
+    σ (P_q(θ) + ξ Q_q(θ)) > τ_q,   q = 0..3
+
+``(P_0, Q_0) = v × w``, ``(P_1, Q_1) = D − v × w``, ``(P_2, Q_2) = v × d``,
+``(P_3, Q_3) = D − v × d``, every P, Q a cs form. ``τ`` is the position
+tolerance times the length of the edge the distance is measured against, so
+the forbidden parallelogram is shrunk by exactly ``tol.position`` on each side
+(crossings shallower than that are touching). The side where constraint q is
+tight is the double contact of C with: q = 0 ``(E_k, i_j)``, q = 1
+``(E_{k+1}, i_j)``, q = 2 ``(I_j, e_k)``, q = 3 ``(I_{j+1}, e_k)``.
+
+Which contacts are worth computing (the "direction between" test of §2): a
+vertex–edge contact needs the part's material cone at I_J convex and on the
+free side of e_k; an edge–vertex contact needs the obstacle's material cone at
+E_S convex and outside the part's edge. Under rotation each holds on an arc of
+θ, the intersection of two half-circles ``cs(θ) >= 0``.
+
+Locality (§6): only obstacle edges within reach of the part while the contact
+holds (the box of the contact's obstacle feature grown by the part's radius
+about the contact point, any rotation) can forbid anything; an STRtree finds
+them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from ..geometry import Shape, Tolerance
+from .trig import TWO_PI
+from .types import Contact, ContactKind, ObstacleSet
+
+__all__ = ["RingTable", "ContactData", "ContactBuilder"]
+
+
+def _cross(u, v):
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _dot(u, v):
+    return u[..., 0] * v[..., 0] + u[..., 1] * v[..., 1]
+
+
+class RingTable:
+    """Vertices of several rings numbered globally, with each one's ring, local index, neighbours."""
+
+    def __init__(self, rings, signs=None, eps: float = 0.0):
+        signs = [1.0] * len(rings) if signs is None else list(signs)
+        pts, ring, local, nxt, prv, sign = [], [], [], [], [], []
+        base = 0
+        for ri, r in enumerate(rings):
+            r = np.asarray(r, dtype=float)
+            orig = np.arange(len(r))
+            # repeated consecutive vertices make zero-length edges: drop them, keep the original numbering
+            keep = np.hypot(*(np.roll(r, -1, axis=0) - r).T) > eps
+            r, orig = r[keep], orig[keep]
+            k = len(r)
+            if k < 3:
+                continue
+            pts.append(r)
+            ring.extend([ri] * k)
+            local.extend(orig)
+            nxt.extend(base + (np.arange(k) + 1) % k)
+            prv.extend(base + (np.arange(k) - 1) % k)
+            sign.extend([signs[ri]] * k)
+            base += k
+        self.points = np.concatenate(pts) if pts else np.zeros((0, 2))
+        self.ring = np.asarray(ring, dtype=int)
+        self.local = np.asarray(local, dtype=int)
+        self.next = np.asarray(nxt, dtype=int)
+        self.prev = np.asarray(prv, dtype=int)
+        # +1: the ring's forbidden material on the left of its edges, -1: on the right
+        self.sign = np.asarray(sign, dtype=float)
+
+    def __len__(self):
+        return len(self.points)
+
+
+@dataclass(eq=False)
+class ContactData:
+    """One contact with its parametrization, validity arc and reach."""
+
+    contact: Contact
+    U0: np.ndarray
+    U1: np.ndarray
+    e: np.ndarray
+    f: np.ndarray
+    valid: np.ndarray  # (2, 3): both cs forms >= 0 where the contact is worth computing
+    convex: bool
+    box: tuple[float, float, float, float]
+    x_lower: float  # a lower bound of the placed part's max x over every placement of the contact
+    part_vertex: int  # global index: the part vertex (vertex-edge) or the part edge's first vertex
+    obstacle_vertex: int  # global index: the obstacle edge's first vertex (vertex-edge) or the obstacle vertex
+
+    def position(self, theta, xi):
+        """``u(θ, ξ)`` for arrays ``theta``, ``xi`` of one shape: ``(..., 2)``."""
+        theta = np.asarray(theta, dtype=float)
+        xi = np.asarray(xi, dtype=float)
+        c, s = np.cos(theta), np.sin(theta)
+        rx = lambda v: c * v[0] - s * v[1]  # noqa: E731
+        ry = lambda v: s * v[0] + c * v[1]  # noqa: E731
+        x = self.U0[0] + rx(self.U1) + xi * (self.e[0] + rx(self.f))
+        y = self.U0[1] + ry(self.U1) + xi * (self.e[1] + ry(self.f))
+        return np.stack([x, y], axis=-1)
+
+    def arcs(self, lo: float, hi: float, atol: float) -> list[tuple[float, float]]:
+        """The angle intervals within ``[lo, hi]`` where the contact passes the direction test."""
+        if not self.convex:
+            return []
+        phi = [math.atan2(self.valid[i, 1], self.valid[i, 0]) for i in range(2)]
+        delta = math.remainder(phi[1] - phi[0], TWO_PI)
+        if delta >= 0:
+            start, length = phi[1] - math.pi / 2, math.pi - delta
+        else:
+            start, length = phi[0] - math.pi / 2, math.pi + delta
+        if length < -atol:
+            return []
+        length = max(length, 0.0)
+        out = []
+        k0 = math.floor((lo - start) / TWO_PI) - 1
+        for k in range(k0, k0 + 4):
+            a = start + k * TWO_PI
+            b = a + length
+            a2, b2 = max(a, lo), min(b, hi)
+            if b2 >= a2 - atol and b >= lo - atol and a <= hi + atol:
+                out.append((a2, max(a2, b2)))
+        return out
+
+
+class ContactBuilder:
+    """Every contact of a part against an obstacle set, and the constraints of each."""
+
+    def __init__(self, part: Shape, obstacles: ObstacleSet, tol: Tolerance):
+        self.part = part
+        self.obstacles = obstacles
+        self.tol = tol
+        self.P = RingTable(part.rings, eps=tol.position)
+        n_container = len(obstacles.container.rings) if obstacles.container is not None else 0
+        rings = obstacles.rings
+        # container: material (allowed) on the left, forbidden on the right; placed parts: forbidden on the left
+        signs = [-1.0] * n_container + [1.0] * (len(rings) - n_container)
+        self.E = RingTable(rings, signs, eps=tol.position)
+        P, E = self.P, self.E
+        self.pw = P.points[P.next] - P.points  # part edge vectors
+        self.ed = E.points[E.next] - E.points  # obstacle edge vectors
+        # reach of the part about each of its vertices and edges
+        diff = P.points[:, None, :] - P.points[None, :, :]
+        rv = np.sqrt((diff**2).sum(-1)).max(axis=1) if len(P) else np.zeros(0)
+        self.reach_vertex = rv
+        self.reach_edge = np.maximum(rv, rv[P.next])
+        self._tree = shapely.STRtree(shapely.linestrings(np.stack([E.points, E.points[E.next]], axis=1))) if len(E) else None
+        self._outer = part.outer
+
+    # -- contacts ----------------------------------------------------------------
+    def contacts(self) -> list[ContactData]:
+        P, E = self.P, self.E
+        out: list[ContactData] = []
+        if len(E) == 0:
+            return out
+        pp = P.points
+        # vertex-edge: part material cone convex at I_J
+        turn_p = _cross(pp - pp[P.prev], pp[P.next] - pp)
+        for J in np.flatnonzero(turn_p > 0):
+            gp, gn = pp[P.prev[J]] - pp[J], pp[P.next[J]] - pp[J]
+            r = self.reach_vertex[J]
+            for k in range(len(E)):
+                A, d = E.points[k], self.ed[k]
+                n = -E.sign[k] * np.array([-d[1], d[0]])  # the free side of e_k
+                valid = np.array([[_dot(gp, n), _cross(gp, n), 0.0], [_dot(gn, n), _cross(gn, n), 0.0]])
+                B = A + d
+                c = Contact(ContactKind.VERTEX_EDGE, int(P.ring[J]), int(P.local[J]), int(E.ring[k]), int(E.local[k]))
+                box = (min(A[0], B[0]) - r, min(A[1], B[1]) - r, max(A[0], B[0]) + r, max(A[1], B[1]) + r)
+                out.append(ContactData(c, A.copy(), -pp[J], d.copy(), np.zeros(2), valid, True, box,
+                                       float(min(A[0], B[0])), int(J), int(k)))
+        # edge-vertex: obstacle forbidden cone convex at E_S
+        ep = E.points
+        turn_e = E.sign * _cross(ep - ep[E.prev], ep[E.next] - ep)
+        for S in np.flatnonzero(turn_e > 0):
+            gp, gn = ep[E.prev[S]] - ep[S], ep[E.next[S]] - ep[S]
+            for t in range(len(P)):
+                A, w = pp[t], self.pw[t]
+                m = np.array([w[1], -w[0]])  # the part's exterior side of its edge
+                valid = np.array([[_dot(m, gp), _cross(m, gp), 0.0], [_dot(m, gn), _cross(m, gn), 0.0]])
+                r = self.reach_edge[t]
+                Ep = ep[S]
+                c = Contact(ContactKind.EDGE_VERTEX, int(P.ring[t]), int(P.local[t]), int(E.ring[S]), int(E.local[S]))
+                box = (Ep[0] - r, Ep[1] - r, Ep[0] + r, Ep[1] + r)
+                out.append(ContactData(c, Ep.copy(), -A, np.zeros(2), -w, valid, True, box, float(Ep[0]), int(t), int(S)))
+        return out
+
+    # -- labels ----------------------------------------------------------------
+    def label(self, j: int, k: int, q: int) -> Contact:
+        """The contact that holds where constraint q of pair (part edge j, obstacle edge k) is tight."""
+        P, E = self.P, self.E
+        if q == 0 or q == 1:
+            s = k if q == 0 else int(E.next[k])
+            return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.local[j]), int(E.ring[s]), int(E.local[s]))
+        v = j if q == 2 else int(P.next[j])
+        return Contact(ContactKind.VERTEX_EDGE, int(P.ring[v]), int(P.local[v]), int(E.ring[k]), int(E.local[k]))
+
+    def label_valid(self, j: int, k: int, q: int, theta: float) -> bool:
+        """The direction test of the labelled contact at θ (is it a boundary of the free space there?)."""
+        P, E = self.P, self.E
+        pp, ep = P.points, E.points
+        c, s = math.cos(theta), math.sin(theta)
+        if q == 0 or q == 1:
+            S = k if q == 0 else int(E.next[k])
+            if E.sign[S] * _cross(ep[S] - ep[E.prev[S]], ep[E.next[S]] - ep[S]) <= 0:
+                return False
+            w = self.pw[j]
+            m = np.array([w[1], -w[0]])
+            nr = np.array([c * m[0] - s * m[1], s * m[0] + c * m[1]])
+            g1, g2 = ep[E.prev[S]] - ep[S], ep[E.next[S]] - ep[S]
+            scale = np.linalg.norm(m) * max(np.linalg.norm(g1), np.linalg.norm(g2))
+            return bool(_dot(nr, g1) >= -1e-9 * scale and _dot(nr, g2) >= -1e-9 * scale)
+        J = j if q == 2 else int(P.next[j])
+        if _cross(pp[J] - pp[P.prev[J]], pp[P.next[J]] - pp[J]) <= 0:
+            return False
+        d = self.ed[k]
+        n = -E.sign[k] * np.array([-d[1], d[0]])
+        g1, g2 = pp[P.prev[J]] - pp[J], pp[P.next[J]] - pp[J]
+        r1 = np.array([c * g1[0] - s * g1[1], s * g1[0] + c * g1[1]])
+        r2 = np.array([c * g2[0] - s * g2[1], s * g2[0] + c * g2[1]])
+        scale = np.linalg.norm(n) * max(np.linalg.norm(g1), np.linalg.norm(g2))
+        return bool(_dot(r1, n) >= -1e-9 * scale and _dot(r2, n) >= -1e-9 * scale)
+
+    def neighbours_at_end(self, cd: ContactData, end: int) -> tuple[Contact, ...]:
+        """Contacts that also hold at the end ξ = ``end`` of the contact segment (a vertex on a vertex)."""
+        P, E = self.P, self.E
+        if cd.contact.kind is ContactKind.VERTEX_EDGE:
+            J, k = cd.part_vertex, cd.obstacle_vertex
+            kv = k if end == 0 else int(E.next[k])
+            ke = int(E.prev[k]) if end == 0 else int(E.next[k])
+            return (
+                Contact(ContactKind.VERTEX_EDGE, int(P.ring[J]), int(P.local[J]), int(E.ring[ke]), int(E.local[ke])),
+                Contact(ContactKind.EDGE_VERTEX, int(P.ring[P.prev[J]]), int(P.local[P.prev[J]]), int(E.ring[kv]), int(E.local[kv])),
+                Contact(ContactKind.EDGE_VERTEX, int(P.ring[J]), int(P.local[J]), int(E.ring[kv]), int(E.local[kv])),
+            )
+        t, S = cd.part_vertex, cd.obstacle_vertex
+        tv = t if end == 0 else int(P.next[t])
+        te = int(P.prev[t]) if end == 0 else int(P.next[t])
+        return (
+            Contact(ContactKind.EDGE_VERTEX, int(P.ring[te]), int(P.local[te]), int(E.ring[S]), int(E.local[S])),
+            Contact(ContactKind.VERTEX_EDGE, int(P.ring[tv]), int(P.local[tv]), int(E.ring[E.prev[S]]), int(E.local[E.prev[S]])),
+            Contact(ContactKind.VERTEX_EDGE, int(P.ring[tv]), int(P.local[tv]), int(E.ring[S]), int(E.local[S])),
+        )
+
+    # -- constraints -------------------------------------------------------------
+    def local_edges(self, cd: ContactData) -> np.ndarray:
+        """Obstacle edges within reach of the part while contact ``cd`` holds (§6)."""
+        if self._tree is None:
+            return np.zeros(0, dtype=int)
+        return np.sort(self._tree.query(shapely.box(*cd.box)))
+
+    def constraints(self, cd: ContactData, edges: np.ndarray | None = None):
+        """The cs-form constraints of every other local edge pair on contact ``cd``.
+
+        Returns ``(pairs, P, Q, tau, D)``: ``pairs`` (K, 2) of (part edge j,
+        obstacle edge k); ``P``, ``Q`` (K, 4, 3); ``tau`` (K, 4); ``D`` (K, 3).
+        """
+        P, E = self.P, self.E
+        if edges is None:
+            edges = self.local_edges(cd)
+        j = np.repeat(np.arange(len(P)), len(edges))
+        k = np.tile(edges, len(P))
+        # the pairs whose parallelogram has the contact segment on its boundary never forbid it
+        if cd.contact.kind is ContactKind.VERTEX_EDGE:
+            J, kk = cd.part_vertex, cd.obstacle_vertex
+            drop = (k == kk) & ((j == J) | (j == P.prev[J]))
+        else:
+            t, S = cd.part_vertex, cd.obstacle_vertex
+            drop = (j == t) & ((k == S) | (k == E.prev[S]))
+        j, k = j[~drop], k[~drop]
+        w0 = self.pw[j]
+        d = self.ed[k]
+        K = cd.U0[None, :] - E.points[k]
+        g = cd.U1[None, :] + P.points[j]
+        e = np.broadcast_to(cd.e, K.shape)
+        f = np.broadcast_to(cd.f, K.shape)
+        zero = np.zeros(len(j))
+        Ps = np.stack([_cross(K, w0), _dot(K, w0), _cross(g, w0)], axis=-1)
+        Qs = np.stack([_cross(e, w0), _dot(e, w0), _cross(f, w0)], axis=-1)
+        Pt = np.stack([-_cross(d, g), -_dot(d, g), _cross(K, d)], axis=-1)
+        Qt = np.stack([-_cross(d, f), -_dot(d, f), _cross(e, d)], axis=-1)
+        D = np.stack([_cross(d, w0), _dot(d, w0), zero], axis=-1)
+        Pq = np.stack([Ps, D - Ps, Pt, D - Pt], axis=1)
+        Qq = np.stack([Qs, -Qs, Qt, -Qt], axis=1)
+        lw = np.hypot(w0[:, 0], w0[:, 1])
+        ld = np.hypot(d[:, 0], d[:, 1])
+        tau = self.tol.position * np.stack([lw, lw, ld, ld], axis=1)
+        return np.stack([j, k], axis=1), Pq, Qq, tau, D
