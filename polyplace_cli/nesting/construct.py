@@ -80,7 +80,6 @@ class Engine:
     types: list[PartType]
     stock: Stock
     placer: Placer
-    strict: bool = False
     _empty: dict = field(default_factory=dict)  # (kind, bound, type, okey) -> Candidate | None
 
     @property
@@ -91,8 +90,6 @@ class Engine:
     def _place(self, sheet: SheetState, ptype: PartType, item: Item, cand: Candidate) -> SheetState:
         o = cand.orientation
         shape = ptype.oriented(o).translated(cand.x, cand.y)
-        if self.strict:
-            self.placer.verify(shape, sheet.containers()[cand.container], tuple(p.grown for p in sheet.placed))
         grown = ptype.grown(o).translated(cand.x, cand.y) if ptype.spacing > 0 else shape
         rec = Placed(item, o, cand.x, cand.y, cand.far, cand.container, shape, grown)
         return replace(sheet, placed=sheet.placed + (rec,))

@@ -20,7 +20,7 @@ from ..model import Layout, NestOptions, Part, Placement, Sheet, SheetKind, Shee
 from .budget import Budget
 from .construct import Engine
 from .items import build_types, initial_order
-from .placer import Placer, strict_enabled
+from .placer import Placer
 from .search import Progress, Search
 from .sheets import Stock, strip_length_bound
 
@@ -69,7 +69,7 @@ def _setup(sheets: list[Sheet], parts: list[Part], options: NestOptions, budget:
             tols.append(Tolerance.for_bounds(s.shape.bounds))
     tol = min(tols, key=lambda t: t.position)
     placer = Placer(tol, budget, options.part_in_part)
-    engine = Engine(types, stock, placer, strict=strict_enabled())
+    engine = Engine(types, stock, placer)
     return types, items, engine
 
 

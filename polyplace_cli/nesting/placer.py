@@ -12,9 +12,10 @@ which makes the search's work count deterministic. Swapping in a faster
 (incremental, cached) query object of the solver means changing
 ``Placer._fixed`` and ``Placer._rotating`` and nothing else.
 
-With ``POLYPLACE_STRICT=1`` (on in the tests) every placement is checked with
-shapely against the container and every placed part, with the one Tolerance:
-an overlap deeper than it is an ``InternalError``.
+Every placement is checked with shapely against the container and every
+placed part, with the one Tolerance, before it is taken. With
+``POLYPLACE_STRICT=1`` (on in the tests) a failure is an ``InternalError``;
+without, the candidate is dropped and the next best taken.
 """
 
 from __future__ import annotations
@@ -70,6 +71,7 @@ class Placer:
         self.budget = budget
         self.part_in_part = part_in_part
         self.strict = strict_enabled()
+        self.rejected = 0  # candidates of the solver that failed the overlap check
         from ..solver import fixed  # the lead's fixed-angle solver
 
         self._fixed_mod = fixed
@@ -105,8 +107,7 @@ class Placer:
         type allows). ``hard``: the budget may stop this query (the search) or
         only an external stop may (the constructive pass).
         """
-        tol = self.tol.position
-        best: Candidate | None = None
+        found: list[Candidate] = []
         for ci, c in enumerate(containers):
             cb = c.bounds
             near = tuple(p for p in placed if _boxes_meet(p.bounds, cb))
@@ -116,44 +117,59 @@ class Placer:
                 for m in ((False, True) if ptype.mirror else (False,)):
                     self.budget.tick(hard)
                     v = self._rotating(ptype.base(m), obs)
-                    if v is None:
-                        continue
-                    o = Orientation(float(v.angle), m)
-                    cand = _candidate(ptype, o, v, ci)
-                    if better(cand, best, tol):
-                        best = cand
+                    if v is not None:
+                        found.append(_candidate(ptype, Orientation(float(v.angle), m), v, ci))
             for o in (orientations if orientations is not None else ptype.orientations):
                 self.budget.tick(hard)
                 if solver is None:
                     solver = self._prepare(obs)
                 v = self._fixed(solver, ptype.base(o.mirrored), o.angle)
-                if v is None:
-                    continue
-                cand = _candidate(ptype, o, v, ci)
-                if better(cand, best, tol):
-                    best = cand
-        return best
+                if v is not None:
+                    found.append(_candidate(ptype, o, v, ci))
+        return self._first_verified(ptype, found, containers, placed)
+
+    def _first_verified(self, ptype: PartType, found: list[Candidate], containers, placed) -> Candidate | None:
+        """The best candidate that passes the overlap check (Deepnest's lesson: always check).
+
+        The check is always on. Under POLYPLACE_STRICT a failure is an
+        InternalError (a solver bug for the tests to catch); otherwise the
+        candidate is dropped, counted in ``rejected``, and the next best taken,
+        so an overlapping layout is never returned.
+        """
+        tol = self.tol.position
+        ranked: list[Candidate] = []
+        for cand in found:  # stable insertion by the objective: ties keep the earlier orientation
+            k = len(ranked)
+            while k > 0 and better(cand, ranked[k - 1], tol):
+                k -= 1
+            ranked.insert(k, cand)
+        for cand in ranked:
+            shape = ptype.oriented(cand.orientation).translated(cand.x, cand.y)
+            problem = self.problem(shape, containers[cand.container], placed)
+            if problem is None:
+                return cand
+            if self.strict:
+                raise InternalError(problem)
+            self.rejected += 1
+        return None
 
     # -- the invariant -------------------------------------------------------
-    def verify(self, shape: Shape, container: Shape, placed: tuple[Shape, ...]) -> None:
-        """No overlap deeper than the tolerance with the container's outside or any placed part."""
-        import shapely
-
+    def problem(self, shape: Shape, container: Shape, placed: tuple[Shape, ...]) -> str | None:
+        """Why ``shape`` is not a valid placement (an overlap deeper than the tolerance), or None."""
         p = shape.to_shapely()
         # an overlap thinner than the tolerance along the whole outline counts as touching
         limit = self.tol.area(p.length)
         out = p.difference(container.to_shapely()).area
         if out > limit:
-            raise InternalError(f"placement leaves the sheet by area {out:.3g} (tolerance {limit:.3g}) "
-                                f"at {shape.bounds}")
+            return f"placement leaves the sheet by area {out:.3g} (tolerance {limit:.3g}) at {shape.bounds}"
         for q in placed:
             if not _boxes_meet(q.bounds, shape.bounds):
                 continue
             qs = (q.without_holes() if not self.part_in_part else q).to_shapely()
             a = p.intersection(qs).area
             if a > limit:
-                raise InternalError(f"placement overlaps a placed part by area {a:.3g} "
-                                    f"(tolerance {limit:.3g}) at {shape.bounds}")
+                return f"placement overlaps a placed part by area {a:.3g} (tolerance {limit:.3g}) at {shape.bounds}"
+        return None
 
 
 def _candidate(ptype: PartType, o: Orientation, v: FreeVertex, container: int) -> Candidate:
