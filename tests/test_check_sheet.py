@@ -183,3 +183,50 @@ def test_rotated_tight_pair_passes_and_a_push_is_caught(angle):
     b2 = aff.translate(b, 1e-2 * nx, 1e-2 * ny)
     parts[1] = PlacedPart(parts[1].ref, b2)
     assert kinds(check_sheet(rect_sheet(), parts)) == ["overlap"]
+
+
+# -- random tight layouts: a grid cut into polyominoes ----------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from oracles import cells_polygon, covers, overlap_depth  # noqa: E402
+
+
+def _partition(labels, n):
+    """Grid cells by label -> one polygon per connected label (touching exactly, maybe nested)."""
+    from collections import defaultdict
+
+    groups = defaultdict(list)
+    for (x, y), lab in labels.items():
+        groups[lab].append((x, y))
+    polys = []
+    for cells in groups.values():
+        u = shapely.union_all([shapely.box(x, y, x + 1, y + 1) for x, y in cells])
+        for g in getattr(u, "geoms", [u]):
+            polys.append(shapely.Polygon(g.exterior, list(g.interiors)))
+    return polys
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(3, 7), st.data())
+def test_random_polyomino_tilings_pass_and_a_nudge_is_judged_like_the_oracle(n, data):
+    labels = {(x, y): data.draw(st.integers(0, 4)) for x in range(n) for y in range(n)}
+    polys = _partition(labels, n)
+    sheet = SheetRegion(1, shapely.box(0, 0, n, n), shapely.box(0, 0, n, n), shapely.MultiPolygon(),
+                        shapely.box(0, 0, n, n).boundary, Tolerance.for_bounds((0, 0, n, n)))
+    parts = [PlacedPart(PartRef("p", k + 1, "p"), g) for k, g in enumerate(polys)]
+    assert check_sheet(sheet, parts).problems == []  # an exact tiling: touching everywhere, parts in parts
+    k = data.draw(st.integers(0, len(parts) - 1))
+    dx, dy = data.draw(st.sampled_from([(1e-3, 0), (0, -1e-3), (0.5, 0.5), (1e-10, 0), (0, 0.25)]))
+    parts = moved(parts, k, dx, dy)
+    res = check_sheet(sheet, parts)
+    tol = sheet.tol.position
+    want = set()
+    for j, q in enumerate(parts):
+        if j != k and overlap_depth(parts[k].shape, q.shape) > 2 * tol:
+            want.add(("overlap", frozenset({k + 1, j + 1})))
+    got = {(p.kind.value, frozenset(r.copy for r in p.parts)) for p in res.problems if p.kind.value == "overlap"}
+    assert got == want
+    outside = not covers(shapely.box(0, 0, n, n), parts[k].shape)
+    assert any(p.kind.value == "outside" for p in res.problems) == (outside and max(abs(dx), abs(dy)) > tol)
