@@ -55,7 +55,8 @@ class _Ring:
     poly: Polygon
     labels: list[str]
     specs: set[int]
-    curved: list[np.ndarray]
+    #: regions that hold the curved pieces between their vertices (see pieces.Piece.band)
+    curved: list
     group: str
     fallback: bool = False
     depth: int = 0
@@ -73,14 +74,14 @@ class Region:
     labels: tuple[str, ...]
     order: tuple
     area: float = 0.0
-    curved: list[np.ndarray] = field(default_factory=list)
+    curved: list = field(default_factory=list)
 
 
 def _fmt(p) -> str:
     return f"({p[0]:.6g}, {p[1]:.6g})"
 
 
-def _flatten(curve: Curve, tol: float) -> tuple[np.ndarray, list[np.ndarray]]:
+def _flatten(curve: Curve, tol: float, bands: bool = True) -> tuple[np.ndarray, list]:
     """The curve's polyline (each piece turned to continue from the last) and its curved runs."""
     pts = []
     curved = []
@@ -95,8 +96,8 @@ def _flatten(curve: Curve, tol: float) -> tuple[np.ndarray, list[np.ndarray]]:
                 pts[0] = first[::-1]
         elif i > 1 and np.hypot(*(pts[-1][-1] - q[0])) > np.hypot(*(pts[-1][-1] - q[-1])):
             q = q[::-1]
-        if piece.curved:
-            curved.append(q)
+        if piece.curved and bands:
+            curved.append(piece.band(q, tol))
         pts.append(q if i == 0 else q[1:])
     return np.vstack(pts), curved
 
@@ -109,7 +110,8 @@ def _ring_polygon(pts: np.ndarray) -> Polygon:
 
 class _Assembler:
     def __init__(self, curves: list[Curve], *, tol: float, gap: float, where: str,
-                 report: ReadReport, role: str, frame: str) -> None:
+                 report: ReadReport, role: str, frame: str, bands: bool = True) -> None:
+        self.bands = bands
         self.curves = curves
         self.tol = tol
         self.gap = gap
@@ -120,7 +122,7 @@ class _Assembler:
 
     # -- rings ------------------------------------------------------------------
     def _closed_ring(self, c: Curve) -> _Ring | None:
-        pts, curved = _flatten(c, self.tol)
+        pts, curved = _flatten(c, self.tol, self.bands)
         poly = _ring_polygon(pts)
         if poly.is_empty or poly.area <= self.gap * max(poly.length, self.gap) * 0.5:
             self.report.skip("contour", "degenerate (no area)")
@@ -188,7 +190,7 @@ class _Assembler:
             return []
         flat = []
         for c in open_curves:
-            pts, curved = _flatten(c, self.tol)
+            pts, curved = _flatten(c, self.tol, self.bands)
             flat.append((c, pts, curved))
         self._snap_ends([(c, pts) for c, pts, _ in flat])
         lines = [LineString(pts) for _, pts, _ in flat if len(pts) >= 2 and LineString(pts).length > 0]
@@ -397,11 +399,10 @@ class _Assembler:
 
 
 def _conservative(region: Region, tol: float, role: str) -> Polygon:
-    """Grow a part (shrink a sheet) by ``tol`` along its curved pieces only."""
-    if not region.curved or tol <= 0:
+    """Add (parts) or take away (sheets) the bands of the curved pieces: exact where edges are straight."""
+    bands = [b for b in region.curved if not b.is_empty]
+    if not bands or tol <= 0:
         return region.raw
-    bands = [LineString(q).buffer(tol, cap_style="square", join_style="mitre", mitre_limit=4.0)
-             for q in region.curved if len(q) >= 2]
     band = shapely.union_all(bands)
     if role == "parts":
         g = shapely.union_all([region.raw, band])
@@ -415,7 +416,9 @@ def _conservative(region: Region, tol: float, role: str) -> Polygon:
     if role == "parts":
         # a band may bridge a hole into nothing or leave specks: the outline stays one piece
         main = Polygon(main.exterior, [i for i in main.interiors if Polygon(i).area > 0])
-    return main
+    # a flattening vertex between two tangent segments is collinear with them: drop it
+    slim = shapely.simplify(main, 1e-6 * tol, preserve_topology=True)
+    return slim if isinstance(slim, Polygon) and not slim.is_empty else main
 
 
 def assemble(curves: list[Curve], *, tol: float, gap: float, where: str, report: ReadReport,
@@ -438,7 +441,8 @@ def regions_with_area(curves: list[Curve], coarse: list[Region], *, tol: float, 
     """Fill in each region's true area from a finer flattening of the same curves."""
     scratch = ReadReport(where)
     try:
-        fine = _Assembler(curves, tol=tol, gap=gap, where=where, report=scratch, role=role, frame=frame).run()
+        fine = _Assembler(curves, tol=tol, gap=gap, where=where, report=scratch, role=role, frame=frame,
+                          bands=False).run()
     except InputError:
         fine = []
     if len(fine) == len(coarse) and all(

@@ -46,6 +46,39 @@ class Piece:
     def flatten(self, tol: float) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def band(self, pts: np.ndarray, tol: float):
+        """A region that holds the curve between the vertices ``pts`` of its flattening.
+
+        Default: the chords widened by ``tol`` (flat ends: a stretch of curve
+        between two vertices projects onto its chord).
+        """
+        from shapely.geometry import LineString
+
+        return LineString(pts).buffer(tol, cap_style="flat", join_style="mitre", mitre_limit=4.0)
+
+
+def _tangent_band(pts: np.ndarray, tangents: np.ndarray):
+    """The union of the triangles (p_i, t_i, p_i+1), t_i where the tangents at p_i and p_i+1 meet.
+
+    A convex stretch of curve turning less than a half turn lies in its
+    triangle, so the band is exact at the vertices: a straight edge that
+    meets an arc tangentially stays exact.
+    """
+    import shapely
+
+    tris = []
+    for i in range(len(pts) - 1):
+        p, q = pts[i], pts[i + 1]
+        u, v = tangents[i], tangents[i + 1]
+        det = u[0] * (-v[1]) - u[1] * (-v[0])
+        if abs(det) <= 1e-15 * (np.hypot(*u) * np.hypot(*v)):
+            continue
+        s = ((q[0] - p[0]) * (-v[1]) - (q[1] - p[1]) * (-v[0])) / det
+        t = p + s * u
+        tris.append(shapely.Polygon([p, t, q]))
+    tris = [g for g in tris if g.is_valid and g.area > 0]
+    return shapely.union_all(tris) if tris else shapely.Polygon()
+
 
 @dataclass
 class Line(Piece):
@@ -87,6 +120,10 @@ class Arc(Piece):
         pts[0], pts[-1] = self.start, self.end
         return pts
 
+    def band(self, pts: np.ndarray, tol: float):
+        d = pts - self.center
+        return _tangent_band(pts, np.column_stack((-d[:, 1], d[:, 0])))
+
 
 @dataclass
 class EllipseArc(Piece):
@@ -118,6 +155,15 @@ class EllipseArc(Piece):
         pts = self._at(self.t0 + self.sweep * np.linspace(0.0, 1.0, n + 1))
         pts[0], pts[-1] = self.start, self.end
         return pts
+
+    def band(self, pts: np.ndarray, tol: float):
+        # the parameter of each vertex, from the ellipse's own axes
+        d = pts - self.center
+        M = np.column_stack((self.major, self.minor))
+        cs = np.linalg.solve(M, d.T)
+        t = np.arctan2(cs[1], cs[0])
+        tang = np.outer(-np.sin(t), self.major) + np.outer(np.cos(t), self.minor)
+        return _tangent_band(pts, tang)
 
 
 def _bernstein(points: np.ndarray, t: np.ndarray) -> np.ndarray:
