@@ -56,7 +56,10 @@ class AllowedRegion:
             return np.zeros(0, dtype=bool)
         R = rotation_matrix(angle)
         rings = [r @ R.T for r in part.rings]
-        polys = []
-        for u in us:
-            polys.append(shapely.Polygon(rings[0] + u, [h + u for h in rings[1:]]))
-        return shapely.contains(self.grown, np.array(polys, dtype=object))
+        shells = shapely.linearrings(rings[0][None, :, :] + us[:, None, :])
+        if len(rings) > 1:
+            holes = np.stack([shapely.linearrings(h[None, :, :] + us[:, None, :]) for h in rings[1:]], axis=1)
+            polys = shapely.polygons(shells, holes)
+        else:
+            polys = shapely.polygons(shells)
+        return shapely.contains(self.grown, polys)

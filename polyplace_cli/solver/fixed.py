@@ -52,32 +52,61 @@ class _Pieces:
 
 
 def _weld(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """Snap points closer than ``cell`` to one representative (the first seen).
+    """Snap points closer than about ``cell / 2`` to one representative.
 
-    Returns the snapped points and each point's cluster number.
+    Points are grouped on four grids offset by half a cell in x and y: two
+    points closer than half a cell share a cell of at least one of them. The
+    groups are joined (minimum label, to a fixed point) and each point is
+    replaced by its group's first point. Returns the points and their labels.
     """
-    keys = np.floor(points / cell).astype(np.int64)
-    table: dict[tuple[int, int], list[int]] = {}
-    reps: list[int] = []
-    label = np.empty(len(points), dtype=np.int64)
-    for i, (kx, ky) in enumerate(keys.tolist()):
-        found = -1
-        for dx in (-1, 0, 1):
-            for dy in (-1, 0, 1):
-                for r in table.get((kx + dx, ky + dy), ()):
-                    if abs(points[reps[r], 0] - points[i, 0]) <= cell and abs(points[reps[r], 1] - points[i, 1]) <= cell:
-                        found = r
-                        break
-                if found >= 0:
-                    break
-            if found >= 0:
-                break
-        if found < 0:
-            found = len(reps)
-            reps.append(i)
-            table.setdefault((kx, ky), []).append(found)
-        label[i] = found
-    return points[np.array(reps, dtype=np.int64)[label]], label
+    n = len(points)
+    if n == 0:
+        return points, np.zeros(0, dtype=np.int64)
+    label = np.arange(n)
+    q = points / cell
+    grids = [np.floor(q + off).astype(np.int64) for off in ((0, 0), (0.5, 0), (0, 0.5), (0.5, 0.5))]
+    for _ in range(8):
+        changed = False
+        for g in grids:
+            _, inv = np.unique(g, axis=0, return_inverse=True)
+            inv = inv.ravel()
+            low = np.full(inv.max() + 1, n)
+            np.minimum.at(low, inv, label)
+            new = low[inv]
+            if np.any(new != label):
+                label = np.minimum(label, new)
+                changed = True
+        label = label[label]
+        if not changed:
+            break
+    _, compact = np.unique(label, return_inverse=True)
+    return points[label], compact.ravel()
+
+
+class _Near:
+    """Which points lie within ``dist`` of the boundary of any of the geometries.
+
+    The boundaries are cut into their straight segments first, so each query
+    meets a few short segments instead of whole many-vertex polygons.
+    """
+
+    def __init__(self, geoms, dist: float):
+        self.dist = dist
+        segs = []
+        for g in geoms:
+            for ring in shapely.get_parts(shapely.boundary(g)) if g.geom_type != "LineString" else [g]:
+                c = np.asarray(ring.coords)
+                if len(c) >= 2:
+                    segs.append(np.stack([c[:-1], c[1:]], axis=1))
+        self.tree = shapely.STRtree(shapely.linestrings(np.concatenate(segs))) if segs else None
+
+    def __call__(self, pts: np.ndarray) -> np.ndarray:
+        hit = np.zeros(len(pts), dtype=bool)
+        if self.tree is None or len(pts) == 0:
+            return hit
+        idx, _ = self.tree.query(shapely.points(pts), predicate="dwithin", distance=self.dist)
+        hit[idx] = True
+        return hit
 
 
 def _contact_key(c: Contact):
@@ -183,6 +212,13 @@ class FixedAngleSolver:
         if len(idx) == 0:
             return []
         F = pc.F
+        # a piece is feasible somewhere only if its middle is, or if it slides along a
+        # collinear edge (the only way to leave the sheet without a proper crossing)
+        mids = 0.5 * (pc.p0[idx] + pc.p1[idx])
+        mid_ok = self.allowed.contains(part, angle, mids)
+        idx = idx[mid_ok | self._slides_collinear(pc, F.contact[idx])]
+        if len(idx) == 0:
+            return []
         order = np.argsort(F.pair_contact, kind="stable")
         sorted_c = F.pair_contact[order]
         pieces = []
@@ -221,6 +257,25 @@ class FixedAngleSolver:
                 if np.hypot(*(p1 - p0)) > _POINT_TOLERANCES * tol:
                     out.append(FreeSegment((float(p0[0]), float(p0[1])), (float(p1[0]), float(p1[1]))))
         return out
+
+    def _slides_collinear(self, pc: _Pieces, contacts: np.ndarray) -> np.ndarray:
+        """Contacts whose segment runs parallel to an edge next to the touching vertex."""
+        P, E, C = pc.P, pc.E, pc.C
+        j, k, kind = C.pj[contacts], C.ek[contacts], C.kind[contacts]
+        seg = C.b[contacts] - C.a[contacts]
+        p_in = P.start[j] - P.prev[j]
+        p_out = P.end[j] - P.start[j]
+        e_in = E.start[k] - E.prev[k]
+        e_out = E.end[k] - E.start[k]
+        ve = kind == 0
+        n1 = np.where(ve[:, None], p_in, e_in)
+        n2 = np.where(ve[:, None], p_out, e_out)
+
+        def parallel(a, b):
+            cr = np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])
+            return cr <= 1e-9 * np.hypot(*a.T) * np.hypot(*b.T)
+
+        return parallel(seg, n1) | parallel(seg, n2)
 
     # -- queries -----------------------------------------------------------------
     def is_feasible(self, part: Shape, angle: float, x: float, y: float) -> bool:
@@ -308,7 +363,7 @@ class FixedAngleSolver:
             return out
         tol = self.tol.position
         # ends of adjacent contact regions are the same double contact up to rounding: weld them
-        welded, _ = _weld(np.concatenate([pc.p0, pc.p1]), 8 * tol)
+        welded, weld_labels = _weld(np.concatenate([pc.p0, pc.p1]), 8 * tol)
         pc.p0, pc.p1 = welded[: pc.F.count], welded[pc.F.count:]
         seglen = np.hypot(*(pc.p1 - pc.p0).T)
         is_pt = seglen <= _POINT_TOLERANCES * tol
@@ -330,67 +385,40 @@ class FixedAngleSolver:
             shell = np.asarray(poly.exterior.coords)[:-1]
             holes = tuple(np.asarray(r.coords)[:-1] for r in poly.interiors)
             out.regions.append(Region(shell, holes))
-        covered = shapely.buffer(regions_geom, 4 * tol) if faces else None
-        if covered is not None:
-            shapely.prepare(covered)
+        near_regions = _Near(faces, 4 * tol)
         # 1-D: contact regions not on the boundary of a feasible face
         seg_idx = np.nonzero(~is_pt)[0]
         if len(seg_idx):
             mids = 0.5 * (pc.p0[seg_idx] + pc.p1[seg_idx])
-            on_region = (shapely.contains_xy(covered, mids[:, 0], mids[:, 1]) if covered is not None
-                         else np.zeros(len(seg_idx), dtype=bool))
+            on_region = near_regions(mids)
             out.segments.extend(self._one_dimensional(pc, part, angle, seg_idx[~on_region]))
-        seg_geom = None
-        if out.segments:
-            seg_geom = shapely.buffer(shapely.multilinestrings(
-                [np.array([s.start, s.end]) for s in out.segments]), 4 * tol)
-            shapely.prepare(seg_geom)
-        # vertices: every end of a free interval lying on a feasible piece, clustered within tol
+        near_segments = _Near([shapely.LineString([sg.start, sg.end]) for sg in out.segments], 4 * tol)
+        # vertices: every end of a free interval lying on a feasible piece (welded above)
         ends = np.concatenate([pc.p0, pc.p1])
+        labels = weld_labels
+        n_v = int(labels.max()) + 1
         which = np.concatenate([np.arange(pc.F.count), np.arange(pc.F.count)])
         first = np.concatenate([np.ones(pc.F.count, dtype=bool), np.zeros(pc.F.count, dtype=bool)])
-        on = np.zeros(len(ends), dtype=bool)
-        if covered is not None:
-            on |= shapely.contains_xy(covered, ends[:, 0], ends[:, 1])
-        if seg_geom is not None:
-            on |= shapely.contains_xy(seg_geom, ends[:, 0], ends[:, 1])
-        cluster: dict[tuple[int, int], int] = {}
-        verts: list[list] = []
-        cell = 8 * tol
-        isolated_candidates = []
-        for idx in range(len(ends)):
-            key = (int(math.floor(ends[idx, 0] / cell)), int(math.floor(ends[idx, 1] / cell)))
-            v = self._vertex(pc, int(which[idx]), bool(first[idx]), angle)
-            slot = cluster.get(key)
-            if slot is None:
-                for dx in (-1, 0, 1):
-                    for dy in (-1, 0, 1):
-                        s2 = cluster.get((key[0] + dx, key[1] + dy))
-                        if s2 is not None and abs(verts[s2][0] - ends[idx, 0]) <= cell and abs(
-                                verts[s2][1] - ends[idx, 1]) <= cell:
-                            slot = s2
-                            break
-                    if slot is not None:
-                        break
-            if slot is None:
-                slot = len(verts)
-                cluster[key] = slot
-                verts.append([float(ends[idx, 0]), float(ends[idx, 1]), set(), False, bool(is_pt[which[idx]])])
-            verts[slot][2].update(v.contacts)
-            verts[slot][3] |= bool(on[idx])
-            verts[slot][4] &= bool(is_pt[which[idx]])
-        pending = [v for v in verts if not v[3]]
-        if pending:
-            ok = self.allowed.contains(part, angle, np.array([[v[0], v[1]] for v in pending]))
-            for v, good in zip(pending, ok):
-                if good:
-                    v[3] = True
-                    isolated_candidates.append(v)
-        for v in verts:
-            if v[3]:
-                out.vertices.append(FreeVertex(v[0], v[1], tuple(sorted(v[2], key=_contact_key)), angle))
-        for v in isolated_candidates:
-            out.points.append(FreeVertex(v[0], v[1], tuple(sorted(v[2], key=_contact_key)), angle))
+        on_end = near_regions(ends) | near_segments(ends)
+        on = np.zeros(n_v, dtype=bool)
+        np.logical_or.at(on, labels, on_end)
+        rep = np.full(n_v, -1)
+        rep[labels[::-1]] = np.arange(len(ends))[::-1]  # first end of each vertex
+        pending = np.nonzero(~on)[0]
+        isolated = np.zeros(n_v, dtype=bool)
+        if len(pending):
+            ok = self.allowed.contains(part, angle, ends[rep[pending]])
+            isolated[pending[ok]] = True
+        keep = on | isolated
+        contacts: dict[int, set] = {int(v): set() for v in np.nonzero(keep)[0]}
+        for idx in np.nonzero(keep[labels])[0]:
+            contacts[int(labels[idx])].update(self._vertex(pc, int(which[idx]), bool(first[idx]), angle).contacts)
+        for v in np.nonzero(keep)[0]:
+            x, y = ends[rep[v]]
+            fv = FreeVertex(float(x), float(y), tuple(sorted(contacts[int(v)], key=_contact_key)), angle)
+            out.vertices.append(fv)
+            if isolated[v]:
+                out.points.append(fv)
         return out
 
 

@@ -148,9 +148,10 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
     rows = np.arange(len(ci))
     A = C.a[ci]
     D = C.b[ci] - A
-    a = Q.a[pi]  # (r, 4, 2)
-    alpha = np.einsum("rqi,ri->rq", a, D)
-    beta = Q.b[pi] - np.einsum("rqi,ri->rq", a, A)
+    ax = Q.a[pi, :, 0]  # (r, 4)
+    ay = Q.a[pi, :, 1]
+    alpha = ax * D[:, 0:1] + ay * D[:, 1:2]
+    beta = Q.b[pi] - (ax * A[:, 0:1] + ay * A[:, 1:2])
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = beta / alpha
     neg = alpha < 0
