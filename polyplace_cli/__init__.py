@@ -10,11 +10,13 @@ import importlib
 
 from ._version import __version__
 
-__all__ = ["__version__"]
-
 _LAZY: dict[str, str] = {
     "nest": ".api.nest",
+    "free_space": ".placement_space.free_space",
+    "FreeSpaceResult": ".placement_space.FreeSpaceResult",
 }
+
+__all__ = ["__version__", *_LAZY]
 
 
 def __getattr__(name: str):
