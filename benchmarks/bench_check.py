@@ -183,8 +183,8 @@ def section(rows, pairs) -> str:
                   f"{p['false_alarms']} | {p['tolerance_cases']} | {p['checker_seconds']:.2f} | "
                   f"{p['oracle_seconds']:.1f} |", "",
                   "Tolerance cases are exact overlaps at most 2·tol deep that the checker calls touching, as "
-                  "ALGORITHM.md §7 asks. The test suite runs a 2,000-pair sample of the same generator "
-                  "(`tests/test_check_pairs.py`)."]
+                  "ALGORITHM.md §7 asks. The test suite runs the same 20,000 pairs "
+                  "(`tests/test_check_pairs.py`, in one process)."]
     return "\n".join(lines) + "\n"
 
 

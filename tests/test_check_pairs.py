@@ -3,10 +3,9 @@
 Issue 6: on 20,000 random pairs (non-convex stars, polyominoes with holes,
 vertex on edge, collinear shared edges, nesting in holes, containment, and
 pairs a fraction of the tolerance apart) no overlap is missed and no false
-alarm is raised beyond the tolerance cases, which are counted. The suite runs
-a 2,000-pair sample (``POLYPLACE_CHECK_PAIRS`` to change it);
-``benchmarks/bench_check.py`` runs all 20,000 and records the counts in
-BENCHMARKS.md.
+alarm is raised beyond the tolerance cases, which are counted
+(``POLYPLACE_CHECK_PAIRS`` changes the number; ``benchmarks/bench_check.py``
+runs the same and records the counts in BENCHMARKS.md).
 """
 
 from __future__ import annotations
@@ -28,22 +27,21 @@ from polyplace_cli.geometry import Tolerance
 #: a 100 x 100 sheet: the scale every pair lives at
 TOL = Tolerance.for_bounds((0.0, 0.0, 100.0, 100.0)).position
 RNG_SEED = 6  # fix seed for reproducibility
-#: the suite runs a sample; benchmarks/bench_check.py runs all 20,000 (BENCHMARKS.md)
-N_PAIRS = int(os.environ.get("POLYPLACE_CHECK_PAIRS", "2000"))
+N_PAIRS = int(os.environ.get("POLYPLACE_CHECK_PAIRS", "20000"))
 
 
-def classify(pairs, tol: float = TOL) -> dict:
+def classify(pairs, tol: float = TOL, depth_every: int = 1) -> dict:
     """The checker's depth predicate against the oracle on ``pairs``."""
     a = np.array([p[0] for p in pairs], dtype=object)
     b = np.array([p[1] for p in pairs], dtype=object)
     depth, _area, _where = overlap_depths(a, b)
-    return compare_with_oracle(pairs, depth, tol)
+    return compare_with_oracle(pairs, depth, tol, depth_every)
 
 
 @pytest.mark.slow
 def test_random_pairs_against_the_exact_oracle():
     pairs, kinds = make_pairs(N_PAIRS, RNG_SEED, TOL)
-    res = classify(pairs)
+    res = classify(pairs, depth_every=10)  # depths of every caught pair: benchmarks/bench_check.py
     print({k: (v if isinstance(v, int) else len(v)) for k, v in res.items()})
     assert res["missed"] == [], [(kinds[k], d) for k, d in res["missed"][:5]]
     assert res["false_alarms"] == [], [(kinds[k], d) for k, d in res["false_alarms"][:5]]
