@@ -261,3 +261,37 @@ def test_cli_invalid_input_exits_2(tmp_path, parts_dir, content, needle):
     assert res.exit_code == 2, res.output
     assert needle in res.stderr and "layout.json" in res.stderr
     assert "Traceback" not in res.output
+
+
+# -- layouts written by io's writer -----------------------------------------------
+
+def test_a_layout_written_by_io_checks_clean_and_a_moved_part_does_not(tmp_path, parts_dir):
+    """The model -> write_layout -> check_layout round trip: the format contract both sides keep."""
+    from polyplace_cli.io import read_parts, read_sheets, write_layout
+    from polyplace_cli.model import Layout, NestOptions, Placement, Sheet, SheetLayout
+
+    write_dxf(tmp_path / "remnants.dxf", [[(0, 0), (100, 0), (100, 60), (0, 60)],
+                                          [(40, 20), (50, 20), (50, 30), (40, 30)]])
+    (sq,) = read_parts(parts_dir / "square.dxf", target_units="mm")
+    (inch,) = read_parts(parts_dir / "square_in.dxf", target_units="mm")
+    (ell,) = read_parts(parts_dir / "ell.dxf", target_units="mm")
+    (hide,) = read_sheets(tmp_path / "remnants.dxf", target_units="mm")
+    opts = NestOptions(spacing=0.0)
+    sheets = [
+        SheetLayout(1, Sheet.parse_spec("100x60"), [Placement(sq, k + 1, S * k, 0.0) for k in range(10)]
+                    + [Placement(ell, 1, 0.0, 10.0), Placement(ell, 2, 30.0, 30.0, math.pi)]),
+        SheetLayout(2, hide, [Placement(sq, 11, 30.0, 20.0), Placement(sq, 12, 50.0, 30.0),
+                              Placement(inch, 1, 12.7, 0.0, math.pi / 2)]),
+        SheetLayout(3, Sheet.parse_spec("strip:10"), [Placement(sq, 13 + k, S * k, 0.0) for k in range(3)]),
+    ]
+    out = tmp_path / "out"
+    write_layout(Layout(units="mm", sheets=sheets, options=opts.to_json()), out)
+    rep = check_layout(out / "layout.json")
+    assert rep.ok, rep.problems
+    assert rep.parts == 18 and rep.sheets == 3
+    data = json.loads((out / "layout.json").read_text())
+    pl = data["sheets"][1]["placements"][0]  # copy 11, just left of the defect
+    pl["x"] += 0.01
+    pl["matrix"][0][2] += 0.01
+    rep = check_layout(data, base_dir=out)
+    assert kinds(rep) == ["in_hole"] and rep.problems[0].sheet == 2

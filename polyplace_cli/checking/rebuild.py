@@ -158,7 +158,7 @@ class Rebuilder:
         if spec is not None:
             shape = spec.shape
         else:
-            shape = self._file_sheet(where, source, bounds)
+            shape = self._file_sheet(where, source, bounds, entry.get("name"))
         poly = shape.to_shapely()
         outer = shapely.Polygon(poly.exterior)
         holes = shapely.union_all([shapely.Polygon(r) for r in poly.interiors]) if poly.interiors \
@@ -187,7 +187,7 @@ class Rebuilder:
         return SheetRegion(index=index, region=rect, outer=rect, holes=shapely.MultiPolygon(), edges=edges,
                            tol=tol, strip_length=length, strip_xmin=x0)
 
-    def _file_sheet(self, where: str, source: str, bounds) -> Shape:
+    def _file_sheet(self, where: str, source: str, bounds, name=None) -> Shape:
         src = source
         try:
             path = self.resolve(src, where)
@@ -201,9 +201,13 @@ class Rebuilder:
             from ..io import read_sheets
 
             self._sheets[key] = list(read_sheets(path, **self._read_kw()))
-        shapes = [s.shape for s in self._sheets[key] if s.shape is not None]
-        if not shapes:
+        sheets = [s for s in self._sheets[key] if s.shape is not None]
+        if not sheets:
             raise InputError(f"{self.label}: {where}: {path} holds no sheet outline")
+        named = [s for s in sheets if name and s.name == name]
+        if len(named) == 1:  # a file of several sheets names them <stem>, <stem>#2, ...
+            return named[0].shape
+        shapes = [s.shape for s in sheets]
         if bounds is None or len(shapes) == 1:
             return shapes[0]
         # a file of several sheets: the one whose bounds the layout states
