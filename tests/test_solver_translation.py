@@ -378,3 +378,24 @@ def test_hypothesis_sampling(part, ob1, ob2, angle):
     obs = ObstacleSet(rect(0, 0, 20, 14), (ob1.translated(6, 5), ob2.translated(14, 8)))
     fs, _ = check_sampling(part, obs, angle, n=120, seed=1)
     assert_vertices_are_double_contacts(part, obs, fs, tol_for(obs))
+
+
+# ---------------------------------------------------------------------------
+# regressions found elsewhere, kept as data
+
+REGRESSIONS = __import__("pathlib").Path(__file__).parent / "data" / "regressions"
+
+
+def test_touching_placed_parts_keep_their_footprint():
+    import json
+
+    d = json.loads((REGRESSIONS / "albano_touching.json").read_text())
+    part = Shape(np.array(d["part"]))
+    obs = ObstacleSet(Shape(np.array(d["container"])), tuple(Shape(np.array(p)) for p in d["placed"]))
+    tol = tol_for(obs)
+    solver = FixedAngleSolver(obs, tol)
+    assert not solver.is_feasible(part, d["angle"], *d["bad_vertex"])
+    v = solver.bottom_left(part, d["angle"])
+    poly = placed(part, d["angle"], (v.x, v.y))
+    for p in obs.placed:
+        assert poly.intersection(p.to_shapely()).area < 1e-6

@@ -1,11 +1,19 @@
 """Feasibility of placements (ALGORITHM.md §1): inside the sheet, outside its holes
 and defects and outside every placed part's material.
 
-The allowed region is the container minus the placed parts' material (a
-placed part's holes stay allowed under part-in-part). A placement is feasible
-when the placed part lies in that region grown by the overlap allowance: an
-overlap no deeper than the position tolerance counts as touching, the same
-rule as the free space's parallelograms.
+The forbidden set is kept as separate pieces — the outside of the sheet, each
+defect, each placed part's material (its holes stay allowed under
+part-in-part) — each eroded by the overlap allowance. A placement is feasible
+when the placed part meets none of them: an overlap no deeper than the
+allowance counts as touching, the same rule as the free space's
+parallelograms.
+
+The pieces are never unioned: GEOS can lose a hole when it buffers a union of
+pieces that touch at points (found on albano: a region hole the size of a
+placed part vanished and a copy was placed on top of it; kept as the
+regression case ``test_touching_placed_parts_keep_their_footprint``). Eroding
+one valid polygon at a time is robust, and an STRtree query tests many
+placements at once.
 """
 
 from __future__ import annotations
@@ -23,43 +31,52 @@ OVERLAP_ALLOWANCE = 4.0
 
 
 class AllowedRegion:
-    """The allowed region of an obstacle set, prepared for fast containment tests."""
+    """The forbidden pieces of an obstacle set, eroded and indexed for fast tests."""
 
     def __init__(self, obstacles: ObstacleSet, tol: Tolerance):
         self.obstacles = obstacles
         self.tol = tol
-        if obstacles.container is not None:
-            region = obstacles.container.to_shapely()
-        else:
-            region = None
-        placed = [p.to_shapely() if obstacles.part_in_part else p.without_holes().to_shapely()
-                  for p in obstacles.placed]
-        if region is None:
-            if placed:
-                lo = np.min([p.bounds[:2] for p in placed], axis=0)
-                hi = np.max([p.bounds[2:] for p in placed], axis=0)
-                span = float(np.max(hi - lo)) + 1.0
-            else:
-                lo = hi = np.zeros(2)
-                span = 1.0
-            region = shapely.box(lo[0] - 1e6 * span, lo[1] - 1e6 * span, hi[0] + 1e6 * span, hi[1] + 1e6 * span)
-        if placed:
-            region = shapely.difference(region, shapely.union_all(shapely.make_valid(np.array(placed))))
-        self.region = region
-        self.grown = shapely.buffer(region, OVERLAP_ALLOWANCE * tol.position, join_style="mitre", mitre_limit=10.0)
-        shapely.prepare(self.grown)
+        d = OVERLAP_ALLOWANCE * tol.position
+        pieces = []
+        c = obstacles.container
+        if c is not None:
+            x0, y0, x1, y1 = c.bounds
+            pad = max(x1 - x0, y1 - y0) + 1.0
+            frame = shapely.Polygon(
+                [(x0 - pad, y0 - pad), (x1 + pad, y0 - pad), (x1 + pad, y1 + pad), (x0 - pad, y1 + pad)],
+                [c.outer[::-1]])
+            pieces.append(frame)
+            pieces.extend(shapely.Polygon(h) for h in c.holes)
+        for p in obstacles.placed:
+            pieces.append(p.to_shapely() if obstacles.part_in_part else shapely.Polygon(p.outer))
+        eroded = []
+        for g in pieces:
+            if not g.is_valid:
+                g = shapely.make_valid(g)
+            e = shapely.buffer(g, -d, join_style="mitre", mitre_limit=10.0)
+            if not e.is_empty:
+                eroded.append(e)
+        self.pieces = eroded
+        self.tree = shapely.STRtree(eroded) if eroded else None
 
     def contains(self, part: Shape, angle: float, us: np.ndarray) -> np.ndarray:
-        """For each translation ``u`` (rows of ``us``): does the placed part lie in the region?"""
+        """For each translation ``u`` (rows of ``us``): does the placed part avoid every forbidden piece?"""
         us = np.atleast_2d(np.asarray(us, dtype=float))
         if len(us) == 0:
             return np.zeros(0, dtype=bool)
+        polys = self.placed(part, angle, us)
+        ok = np.ones(len(us), dtype=bool)
+        if self.tree is not None:
+            hit, _ = self.tree.query(polys, predicate="intersects")
+            ok[hit] = False
+        return ok
+
+    @staticmethod
+    def placed(part: Shape, angle: float, us: np.ndarray):
         R = rotation_matrix(angle)
         rings = [r @ R.T for r in part.rings]
         shells = shapely.linearrings(rings[0][None, :, :] + us[:, None, :])
         if len(rings) > 1:
             holes = np.stack([shapely.linearrings(h[None, :, :] + us[:, None, :]) for h in rings[1:]], axis=1)
-            polys = shapely.polygons(shells, holes)
-        else:
-            polys = shapely.polygons(shells)
-        return shapely.contains(self.grown, polys)
+            return shapely.polygons(shells, holes)
+        return shapely.polygons(shells)
