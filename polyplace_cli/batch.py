@@ -24,6 +24,7 @@ import json
 import os
 import re
 import shutil
+import socket
 import tempfile
 import time
 import uuid
@@ -104,6 +105,8 @@ class JobResult:
     evaluations: int = 0
     seconds: float = 0.0
     attempts: int = 1
+    #: ``host:pid`` of the process that ran the job (not in the summary: it differs run to run)
+    worker: str = ""
     files: dict[str, bytes] = field(default_factory=dict, repr=False)
 
     def summary(self) -> dict:
@@ -196,7 +199,8 @@ def make_tasks(paths: Iterable[str | Path], out: str | Path, *,
 def execute(task: Task) -> JobResult:
     """Run one job on this worker and return its files in memory. Never raises."""
     start = time.monotonic()
-    result = JobResult(task.index, task.name, str(task.job.path), Status.ERROR)
+    result = JobResult(task.index, task.name, str(task.job.path), Status.ERROR,
+                       worker=f"{socket.gethostname()}:{os.getpid()}")
     try:
         if task.version != __version__:
             raise InputError(f"this worker runs polyplace {__version__}, the client {task.version}: "

@@ -58,7 +58,7 @@ def run_on_cluster(tasks: list[Task], address: str, finish: Callable[[JobResult]
             # pure=False and a unique key: the same job given twice runs twice
             f = client.submit(execute, t, key=f"polyplace-{batch}-{t.index}-{t.name}", pure=False)
             futures[f] = t
-        for f in dd.as_completed(list(futures)):
+        for f in dd.as_completed(list(futures), loop=client.loop):
             t = futures[f]
             try:
                 result = f.result()

@@ -1,0 +1,235 @@
+"""Batches that nest: local processes, a Dask LocalCluster on loopback, and dying workers.
+
+A cluster run must leave the same bytes as a local run (the measured seconds
+aside), and a worker killed mid-job must cost nothing but time.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+from polyplace_cli.batch import BATCH_FILE, Status, run_batch
+
+PARTS = {"bracket": [(0, 0), (120, 0), (120, 20), (20, 20), (20, 60), (0, 60)],
+         "plate": [(0, 0), (80, 0), (80, 80), (0, 80)],
+         "wedge": [(0, 0), (90, 0), (0, 45)]}
+
+
+def _dxf(path: Path, ring, hole: float = 0.0) -> None:
+    import ezdxf
+
+    doc = ezdxf.new("R2000")
+    doc.header["$INSUNITS"] = 4
+    msp = doc.modelspace()
+    msp.add_lwpolyline(ring, close=True)
+    if hole:
+        msp.add_circle((40, 40), hole)
+    doc.saveas(path)
+
+
+@pytest.fixture(scope="module")
+def jobs(tmp_path_factory) -> list[Path]:
+    """Three small jobs with deterministic budgets; one leaves a part unplaced."""
+    root = tmp_path_factory.mktemp("jobs")
+    (root / "parts").mkdir()
+    for name, ring in PARTS.items():
+        _dxf(root / "parts" / f"{name}.dxf", ring, hole=15.0 if name == "plate" else 0.0)
+    texts = {
+        "sheets": """
+[sheet]
+size = [300, 200]
+[[parts]]
+source = "parts/bracket.dxf"
+quantity = 3
+rotations = [0, 180]
+[[parts]]
+source = "parts/plate.dxf:2"
+[options]
+spacing = 2
+evaluations = 40
+""",
+        "strip": """
+[sheet]
+strip_height = 150
+[[parts]]
+source = "parts"
+quantity = 2
+[options]
+evaluations = 30
+seed = 3
+""",
+        "crowded": """
+[sheet]
+size = [200, 150]
+[[parts]]
+source = "parts/wedge.dxf"
+[[parts]]
+source = "parts/plate.dxf"
+quantity = 6
+[options]
+sheets = 1
+evaluations = 5
+""",
+    }
+    paths = []
+    for name, text in texts.items():
+        (root / f"{name}.toml").write_text(text)
+        paths.append(root / f"{name}.toml")
+    return paths
+
+
+#: what differs between two runs on purpose: the measured seconds, and what
+#: ezdxf stamps into every DXF it writes (creation times, GUIDs, its own
+#: version @ time) -- io's writer does not fix those yet; nothing else may differ
+VOLATILE = {
+    ".json": [(rb'"seconds": [0-9.eE+-]+', b'"seconds": 0')],
+    ".dxf": [(rb"(\$(?:TDCREATE|TDUCREATE|TDUPDATE|TDUUPDATE|FINGERPRINTGUID|VERSIONGUID)\r?\n *\d+\r?\n)[^\r\n]*",
+              rb"\1-"),
+             (rb"\d+\.\d+\.\d+ @ \d{4}-\d\d-\d\dT[0-9:.+-]+", b"ezdxf @ -")],
+}
+
+
+def tree(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` with its bytes, the VOLATILE parts blanked."""
+    out = {}
+    for p in sorted(folder.rglob("*")):
+        if p.is_file():
+            data = p.read_bytes()
+            for pattern, blank in VOLATILE.get(p.suffix, []):
+                data = re.sub(pattern, blank, data)
+            out[p.relative_to(folder).as_posix()] = data
+    return out
+
+
+@pytest.fixture(scope="module")
+def local_run(jobs, tmp_path_factory):
+    out = tmp_path_factory.mktemp("local") / "out"
+    lines = []
+    report = run_batch(jobs, out, workers=2, progress=lambda r, done, total: lines.append((r.name, done, total)))
+    return report, out, lines
+
+
+def test_local_batch(local_run, jobs):
+    report, out, lines = local_run
+    assert [r.status for r in report.results] == [Status.OK, Status.OK, Status.UNPLACED]
+    assert report.exit_code == 1
+    assert sorted(n for n, _, _ in lines) == ["crowded", "sheets", "strip"], "one line per finished job"
+    assert [(d, t) for _, d, t in lines] == [(1, 3), (2, 3), (3, 3)]
+    summary = json.loads((out / BATCH_FILE).read_text())
+    for entry, result in zip(summary["jobs"], report.results):
+        layout = json.loads((out / entry["name"] / "layout.json").read_text())
+        assert entry["out"] == entry["name"]
+        assert entry["sheets"] == len(layout["sheets"]) == layout["stats"]["sheets"]
+        assert entry["unplaced"] == len(layout["unplaced"])
+        assert entry["placed"] == layout["stats"]["placed"]
+        assert entry["utilization"] == pytest.approx(layout["stats"]["utilization"], abs=1e-6)
+        assert entry["evaluations"] == result.evaluations
+        assert (out / entry["name"] / "sheet-1.dxf").is_file() and (out / entry["name"] / "sheet-1.svg").is_file()
+    crowded = json.loads((out / "crowded" / "layout.json").read_text())
+    assert {u["part"] for u in crowded["unplaced"]} == {"plate"} and len(crowded["sheets"]) == 1
+    assert not [p for p in out.iterdir() if p.name.startswith(".")], "no temporary folder left"
+
+
+def test_layouts_name_sources_that_check_finds(local_run):
+    from polyplace_cli.checking import check_layout
+
+    report, out, _ = local_run
+    for r in report.results:
+        layout = json.loads((out / r.name / "layout.json").read_text())
+        sources = {p["source"] for s in layout["sheets"] for p in s["placements"]}
+        assert all(s.startswith("../../") for s in sources), sources
+        assert check_layout(out / r.name / "layout.json").ok, r.name
+
+
+def test_a_rerun_gives_the_same_bytes(local_run, jobs, tmp_path):
+    _, out, _ = local_run
+    again = run_batch(jobs, tmp_path / "out", workers=1)
+    assert again.exit_code == 1
+    # the layouts name their sources relative to their own folder: same depth, same bytes
+    assert tree(tmp_path / "out") == tree(out)
+
+
+def _kill_when_running(pids, delay: float, killed: list) -> threading.Thread:
+    """Kill the first process in ``pids()`` after ``delay`` seconds of the job running."""
+    def run():
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            found = pids()
+            if found:
+                time.sleep(delay)
+                os.kill(found[0], signal.SIGKILL)
+                killed.append(found[0])
+                return
+            time.sleep(0.02)
+
+    t = threading.Thread(target=run, daemon=True)
+    t.start()
+    return t
+
+
+def test_a_local_worker_killed_mid_job_costs_only_time(local_run, jobs, tmp_path):
+    psutil = pytest.importorskip("psutil")
+    _, out, _ = local_run
+    me = psutil.Process()
+    killed: list[int] = []
+    # the pool's processes are forked: they share our command line (a Dask nanny's is different)
+    watcher = _kill_when_running(lambda: [c.pid for c in me.children() if c.cmdline() == me.cmdline()], 0.3, killed)
+    report = run_batch(jobs, tmp_path / "out", workers=2)
+    watcher.join()
+    assert killed, "a worker process was killed"
+    assert max(r.attempts for r in report.results) >= 2, "some job ran again"
+    assert not any(r.worker.endswith(f":{killed[0]}") for r in report.results)
+    assert tree(tmp_path / "out") == tree(out)
+
+
+# --------------------------------------------------------------------------- Dask
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    dd = pytest.importorskip("dask.distributed")
+    with dd.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                         dashboard_address=None, silence_logs=40) as c:
+        yield c
+
+
+def test_a_cluster_run_writes_what_a_local_run_writes(cluster, local_run, jobs, tmp_path):
+    _, out, _ = local_run
+    report = run_batch(jobs, tmp_path / "out", scheduler=cluster.scheduler_address)
+    assert report.exit_code == 1 and report.workers == 2
+    assert tree(tmp_path / "out") == tree(out)
+
+
+def test_a_dask_worker_killed_mid_job_reruns_elsewhere(cluster, local_run, jobs, tmp_path):
+    import dask.distributed as dd
+
+    _, out, _ = local_run
+    watch = dd.Client(cluster.scheduler_address, set_as_default=False)
+    try:
+        def busy_pids():
+            busy = [addr for addr, keys in watch.processing().items() if keys]
+            if not busy:
+                return []
+            return list(watch.run(os.getpid, workers=busy[:1]).values())
+
+        killed: list[int] = []
+        watcher = _kill_when_running(busy_pids, 0.3, killed)
+        report = run_batch(jobs[:1], tmp_path / "out", scheduler=cluster.scheduler_address)
+        watcher.join()
+    finally:
+        watch.close()
+    assert killed, "a worker was killed"
+    assert report.results[0].status is Status.OK
+    assert not report.results[0].worker.endswith(f":{killed[0]}"), "the result came from another worker"
+    expected = {k: v for k, v in tree(out).items() if k.startswith("sheets/")}
+    got = tree(tmp_path / "out")
+    assert {k: v for k, v in got.items() if k.startswith("sheets/")} == expected
+    assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]
