@@ -97,6 +97,8 @@ class Rebuilder:
         self.options = opts
         self._parts: dict[str, dict[str, Any]] = {}
         self._sheets: dict[str, list[Sheet]] = {}
+        self._resolved: dict[str, Path] = {}
+        self._templates: dict[int, tuple[shapely.Polygon, float]] = {}
 
     # -- options ---------------------------------------------------------------
     def option(self, name: str, default: float) -> float:
@@ -115,8 +117,11 @@ class Rebuilder:
         """A source path: relative to the layout's folder first, then as given."""
         if not isinstance(source, str) or not source:
             raise InputError(f"{self.label}: {where}.source must be a path, got {source!r}")
+        if source in self._resolved:
+            return self._resolved[source]
         for cand in (self.loaded.base_dir / source, Path(source)):
             if cand.is_file():
+                self._resolved[source] = cand
                 return cand
         raise InputError(f"{self.label}: {where}: source file {source!r} not found "
                          f"(looked in {self.loaded.base_dir} and as given)")
@@ -130,7 +135,7 @@ class Rebuilder:
         return kw
 
     def _read_parts(self, path: Path):
-        key = str(path.resolve())
+        key = str(path)
         if key not in self._parts:
             from ..io import read_parts
 
@@ -248,10 +253,13 @@ class Rebuilder:
                 raise InputError(f"{self.label}: {where}: {path} holds no part named {name!r} "
                                  f"(it holds {', '.join(sorted(parts)) or 'nothing'})")
             ref = PartRef(name=name, copy=copy, source=str(pl.get("source")))
-            file_shape = _file_units(part)
-            placed = _apply(m, file_shape)
-            out.append(PlacedPart(ref=ref, shape=placed))
-            dev = _matrix_deviation(m, pl, part, file_shape)
+            if id(part) not in self._templates:
+                poly = _file_units(part)
+                radius = float(np.sqrt((shapely.get_coordinates(poly) ** 2).sum(axis=1)).max())
+                self._templates[id(part)] = (poly, radius)
+            file_shape, radius = self._templates[id(part)]
+            out.append(PlacedPart(ref=ref, shape=_apply(m, file_shape)))
+            dev = _matrix_deviation(m, pl, part, radius)
             if dev is not None:
                 deviations.append((ref, dev, (m[0][2], m[1][2])))
         return out, deviations
@@ -273,7 +281,7 @@ def _apply(m, poly) -> shapely.Polygon:
     return shapely.transform(poly, lambda xy: xy @ A + t)
 
 
-def _matrix_deviation(m, pl: dict, part, file_poly) -> float | None:
+def _matrix_deviation(m, pl: dict, part, r: float) -> float | None:
     """How far (layout units, bounded at the part's farthest vertex) the matrix moves a
     point from where ``x, y, angle_deg, mirrored`` and the unit scale put it; None when
     the placement does not state them."""
@@ -286,7 +294,6 @@ def _matrix_deviation(m, pl: dict, part, file_poly) -> float | None:
     s = float(part.unit_scale) or 1.0
     mir = -1.0 if pl.get("mirrored") else 1.0
     c, sn = math.cos(ang), math.sin(ang)
-    want = np.array([[c * mir * s, -sn * s, x], [sn * mir * s, c * s, y]])
-    got = np.array(m)
-    r = float(np.sqrt((shapely.get_coordinates(file_poly) ** 2).sum(axis=1)).max())
-    return float(np.abs(got[:, :2] - want[:, :2]).sum(axis=1).max() * r + np.abs(got[:, 2] - want[:, 2]).max())
+    (a, b, tx), (cc, d, ty) = m
+    lin = max(abs(a - c * mir * s) + abs(b + sn * s), abs(cc - sn * mir * s) + abs(d - c * s))
+    return lin * r + max(abs(tx - x), abs(ty - y))
