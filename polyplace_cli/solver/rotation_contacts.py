@@ -163,7 +163,11 @@ class ContactBuilder:
         rv = np.sqrt((diff**2).sum(-1)).max(axis=1) if len(P) else np.zeros(0)
         self.reach_vertex = rv
         self.reach_edge = np.maximum(rv, rv[P.next])
-        self._tree = shapely.STRtree(shapely.linestrings(np.stack([E.points, E.points[E.next]], axis=1))) if len(E) else None
+        self._lines = shapely.linestrings(np.stack([E.points, E.points[E.next]], axis=1)) if len(E) else None
+        self._tree = shapely.STRtree(self._lines) if len(E) else None
+        # how far each part edge reaches from each part vertex: max over the edge's two ends
+        dd = np.sqrt((diff**2).sum(-1)) if len(P) else np.zeros((0, 0))
+        self._edge_reach = np.maximum(dd, dd[:, P.next]) if len(P) else dd  # [vertex, edge]
         self._outer = part.outer
 
     # -- contacts ----------------------------------------------------------------
@@ -286,6 +290,20 @@ class ContactBuilder:
             t, S = cd.part_vertex, cd.obstacle_vertex
             drop = (j == t) & ((k == S) | (k == E.prev[S]))
         j, k = j[~drop], k[~drop]
+        # locality per pair: the placed edge j stays within its reach of the contact point
+        if len(k):
+            if cd.contact.kind is ContactKind.VERTEX_EDGE:
+                feature = shapely.linestrings([cd.U0, cd.U0 + cd.e])
+                reach = self._edge_reach[cd.part_vertex, j]
+            else:
+                feature = shapely.points(cd.U0)
+                t = cd.part_vertex
+                reach = np.maximum(self._edge_reach[t, j], self._edge_reach[int(P.next[t]), j])
+            dist = shapely.distance(self._lines[edges], feature)
+            dk = np.zeros(len(E))
+            dk[edges] = dist
+            near = dk[k] <= reach + 2 * self.tol.position
+            j, k = j[near], k[near]
         w0 = self.pw[j]
         d = self.ed[k]
         K = cd.U0[None, :] - E.points[k]

@@ -64,6 +64,9 @@ class ContactSweep:
         self._scaleQ = np.abs(self.Q).sum(-1).max() if K else 1.0
         self.slab_count = 0
         self.quartics = 0
+        # roots of the crossing of two bound curves, by the pair of their keys (sorted codes, NaN-padded rows)
+        self._codes = np.zeros(0, dtype=np.int64)
+        self._rt = np.zeros((0, 4))
 
     # -- curves ----------------------------------------------------------------
     def curve_forms(self, keys: np.ndarray):
@@ -91,11 +94,14 @@ class ContactSweep:
             return nv / dv
 
     # -- critical angles ---------------------------------------------------------
-    def pair_events(self) -> np.ndarray:
-        if self.K == 0:
-            return np.zeros(0)
+    def pair_events(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(pair, theta)`` of every pair event (see the module's docstring)."""
+        K = self.K
+        if K == 0:
+            return np.zeros(0, dtype=int), np.zeros(0)
         P, Q, tau = self.P, self.Q, self.tau
         lin = [self.D, Q.reshape(-1, 3)]
+        owner = [np.arange(K), np.repeat(np.arange(K), 4)]
         for sg in (-1.0, 1.0):
             Ps = P.copy()
             Ps[..., 2] -= sg * tau
@@ -103,39 +109,81 @@ class ContactSweep:
             PQ = P + Q
             PQ[..., 2] -= sg * tau
             lin.append(PQ.reshape(-1, 3))  # β − α = 0: a bound crosses ξ = 1
-        _, t1 = cs_roots(np.concatenate(lin), self.tol.angle)
+            owner += [np.repeat(np.arange(K), 4)] * 2
+        i1, t1 = cs_roots(np.concatenate(lin), self.tol.angle)
+        p1 = np.concatenate(owner)[i1]
         quad = []
         for sidx in (0, 1):
-            n = self._num[2:].reshape(self.K, 4, 2, 3)[:, :, sidx, :]
+            n = self._num[2:].reshape(K, 4, 2, 3)[:, :, sidx, :]
             for q in range(4):
                 for r in range(q + 1, 4):
                     quad.append(cs_cross(n[:, q], Q[:, q], n[:, r], Q[:, r]))
-        _, t2 = trig2_roots(np.concatenate(quad), self.tol.angle)
-        self.quartics += sum(len(x) for x in quad)
-        return np.concatenate([t1, t2])
+        i2, t2 = trig2_roots(np.concatenate(quad), self.tol.angle)
+        self.quartics += K * len(quad)
+        return np.concatenate([p1, i2 % K]), np.concatenate([t1, t2])
 
-    # -- evaluation at one angle -------------------------------------------------
-    def evaluate(self, theta: float):
-        """Blocked intervals at θ: ``(blocking, lam, mu, lkey, ukey)`` for every pair."""
-        c, s = math.cos(theta), math.sin(theta)
-        cs1 = np.array([c, s, 1.0])
-        Pv = self.P @ cs1
-        Qv = self.Q @ cs1
-        Dv = self.D @ cs1
+    def relevant_events(self, pairs: np.ndarray, thetas: np.ndarray, lo: float, hi: float) -> np.ndarray:
+        """The pair events in ``[lo, hi]`` that matter: those next to an angle range where their pair blocks.
+
+        A pair's blocking status changes only at its own events, so one test
+        between each two consecutive events of a pair says where it blocks;
+        events of a pair amid angles where it blocks nothing change nothing.
+        """
+        th = _unwrap_into_indexed(pairs, thetas, lo, hi)
+        pairs, thetas = th
+        if thetas.size == 0:
+            return thetas
+        order = np.lexsort((thetas, pairs))
+        pairs, thetas = pairs[order], thetas[order]
+        first = np.ones(len(pairs), dtype=bool)
+        first[1:] = pairs[1:] != pairs[:-1]
+        last = np.ones(len(pairs), dtype=bool)
+        last[:-1] = pairs[1:] != pairs[:-1]
+        prev_t = np.where(first, lo, np.roll(thetas, 1))
+        next_t = np.where(last, hi, np.roll(thetas, -1))
+        before = self._pair_blocks(pairs, 0.5 * (prev_t + thetas))
+        after = self._pair_blocks(pairs, 0.5 * (thetas + next_t))
+        return thetas[before | after]
+
+    def _pair_blocks(self, pairs: np.ndarray, thetas: np.ndarray) -> np.ndarray:
+        """Does pair ``pairs[i]`` block some ξ at ``thetas[i]``? (vectorized over i)"""
+        cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)], axis=-1)  # (n, 3)
+        Pv = np.einsum("nqc,nc->nq", self.P[pairs], cs1)
+        Qv = np.einsum("nqc,nc->nq", self.Q[pairs], cs1)
+        Dv = np.einsum("nc,nc->n", self.D[pairs], cs1)
         sg = np.sign(Dv)
         a = sg[:, None] * Qv
-        b = self.tau - sg[:, None] * Pv
+        b = self.tau[pairs] - sg[:, None] * Pv
         small = np.abs(a) <= _A_ZERO * self._scaleQ
         impossible = (small & (b >= 0)).any(axis=1) | (sg == 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = b / np.where(small, 1.0, a)
+        lam = np.maximum(np.where(~small & (a > 0), ratio, -np.inf).max(axis=1), 0.0)
+        mu = np.minimum(np.where(~small & (a < 0), ratio, np.inf).min(axis=1), 1.0)
+        return ~impossible & (lam < mu)
+
+    # -- evaluation at one angle -------------------------------------------------
+    def evaluate(self, thetas):
+        """Blocked intervals at many angles: ``(blocking, lam, mu, lkey, ukey)``, each ``(T, K)``."""
+        thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
+        cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)])  # (3, T)
+        Pv = np.einsum("kqc,ct->tkq", self.P, cs1)
+        Qv = np.einsum("kqc,ct->tkq", self.Q, cs1)
+        Dv = (self.D @ cs1).T  # (T, K)
+        sg = np.sign(Dv)
+        a = sg[..., None] * Qv
+        b = self.tau[None] - sg[..., None] * Pv
+        small = np.abs(a) <= _A_ZERO * self._scaleQ
+        impossible = (small & (b >= 0)).any(axis=2) | (sg == 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = b / np.where(small, 1.0, a)
         low = np.where(~small & (a > 0), ratio, -np.inf)
         upp = np.where(~small & (a < 0), ratio, np.inf)
-        qi = low.argmax(axis=1)
-        qu = upp.argmin(axis=1)
-        ar = np.arange(self.K)
-        lmax = low[ar, qi]
-        umin = upp[ar, qu]
+        qi = low.argmax(axis=2)
+        qu = upp.argmin(axis=2)
+        lmax = np.take_along_axis(low, qi[..., None], axis=2)[..., 0]
+        umin = np.take_along_axis(upp, qu[..., None], axis=2)[..., 0]
+        ar = np.arange(self.K)[None, :]
         sbit = (sg > 0).astype(int)
         lkey = np.where(lmax > 0, ar * 8 + qi * 2 + sbit, ZERO)
         ukey = np.where(umin < 1, ar * 8 + qu * 2 + sbit, ONE)
@@ -144,27 +192,42 @@ class ContactSweep:
         blocking = ~impossible & (lam < mu)
         return blocking, lam, mu, lkey, ukey
 
-    def free_intervals(self, theta: float, check_labels: bool = True):
-        """Free ξ-intervals at θ: list of ``(low_key, up_key, low, up)``."""
-        blocking, lam, mu, lkey, ukey = self.evaluate(theta)
-        idx = np.flatnonzero(blocking)
-        out = []
-        if idx.size == 0:
-            out.append((ZERO, ONE, 0.0, 1.0))
-        else:
-            order = idx[np.argsort(lam[idx], kind="stable")]
-            L, M, LK, UK = lam[order], mu[order], lkey[order], ukey[order]
-            cm = np.maximum.accumulate(M)
-            arg = np.maximum.accumulate(np.where(M >= cm, np.arange(len(M)), -1))
-            prev_v = np.concatenate([[0.0], cm[:-1]])
-            prev_k = np.concatenate([[ZERO], UK[arg[:-1]]])
-            gap = np.flatnonzero(L > prev_v)
-            for g in gap:
-                out.append((int(prev_k[g]), int(LK[g]), float(prev_v[g]), float(L[g])))
-            if cm[-1] < 1.0:
-                out.append((int(UK[arg[-1]]), ONE, float(cm[-1]), 1.0))
+    def free_intervals(self, thetas, check_labels: bool = True) -> list[list[tuple[int, int, float, float]]]:
+        """Free ξ-intervals at each angle: per angle a list of ``(low_key, up_key, low, up)``."""
+        thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
+        T = len(thetas)
+        out: list[list] = [[] for _ in range(T)]
+        if self.K == 0:
+            for t in range(T):
+                out[t].append((ZERO, ONE, 0.0, 1.0))
+            return out
+        blocking, lam, mu, lkey, ukey = self.evaluate(thetas)
+        L = np.where(blocking, lam, np.inf)
+        M = np.where(blocking, mu, -np.inf)
+        order = np.argsort(L, axis=1, kind="stable")
+        L = np.take_along_axis(L, order, axis=1)
+        M = np.take_along_axis(M, order, axis=1)
+        LK = np.take_along_axis(lkey, order, axis=1)
+        UK = np.take_along_axis(ukey, order, axis=1)
+        # a virtual interval (-1, 0) in front carries the segment's start ξ = 0
+        L = np.concatenate([np.full((T, 1), -1.0), L], axis=1)
+        M = np.concatenate([np.zeros((T, 1)), M], axis=1)
+        UK = np.concatenate([np.full((T, 1), ZERO), UK], axis=1)
+        LK = np.concatenate([np.full((T, 1), ZERO), LK], axis=1)
+        cm = np.maximum.accumulate(M, axis=1)
+        idx = np.broadcast_to(np.arange(M.shape[1]), M.shape)
+        holder = np.maximum.accumulate(np.where(M >= cm, idx, 0), axis=1)
+        hold_key = np.take_along_axis(UK, holder, axis=1)
+        gap = np.isfinite(L[:, 1:]) & (L[:, 1:] > cm[:, :-1])
+        rows, cols = np.nonzero(gap)
+        for r, c in zip(rows.tolist(), cols.tolist()):
+            out[r].append((int(hold_key[r, c]), int(LK[r, c + 1]), float(cm[r, c]), float(L[r, c + 1])))
+        for r in np.flatnonzero(cm[:, -1] < 1.0).tolist():
+            out[r].append((int(hold_key[r, -1]), ONE, float(cm[r, -1]), 1.0))
         if check_labels:
-            out = [iv for iv in out if self._labels_valid(iv[0], theta) and self._labels_valid(iv[1], theta)]
+            for t in range(T):
+                th = float(thetas[t])
+                out[t] = [iv for iv in out[t] if self._labels_valid(iv[0], th) and self._labels_valid(iv[1], th)]
         return out
 
     def _labels_valid(self, key: int, theta: float) -> bool:
@@ -182,50 +245,111 @@ class ContactSweep:
         return self.builder.label_valid(int(j), int(k), int(q), theta)
 
     # -- the sweep ---------------------------------------------------------------
-    def _neighbour_events(self, theta: float, a: float, b: float) -> np.ndarray:
-        blocking, lam, mu, lkey, ukey = self.evaluate(theta)
-        idx = np.flatnonzero(blocking)
-        if idx.size == 0:
-            return np.zeros(0)
-        vals = np.concatenate([lam[idx], mu[idx]])
-        keys = np.concatenate([lkey[idx], ukey[idx]])
-        order = np.argsort(vals, kind="stable")
-        k1, k2 = keys[order][:-1], keys[order][1:]
-        keep = (k1 != k2) & ~((k1 < 0) & (k2 < 0))
-        k1, k2 = k1[keep], k2[keep]
-        if k1.size == 0:
-            return np.zeros(0)
-        n1, d1 = self.curve_forms(k1)
-        n2, d2 = self.curve_forms(k2)
-        forms = cs_cross(n1, d1, n2, d2)
-        scale = (np.abs(n1).sum(1) * np.abs(d2).sum(1) + np.abs(n2).sum(1) * np.abs(d1).sum(1))
-        real = np.abs(forms).max(axis=1) > 1e-13 * scale  # identical curves never cross
-        self.quartics += int(real.sum())
-        _, th = trig2_roots(forms[real], self.tol.angle)
-        th = _unwrap_into(th, a, b)
-        atol = self.tol.angle
-        return th[(th > a + atol) & (th < b - atol)]
+    def _crossing_roots(self, codes: np.ndarray) -> np.ndarray:
+        """Roots (padded with NaN to 4) of the crossing of the two bound curves named by each code, cached."""
+        base = 8 * self.K + 8
+        pos = np.searchsorted(self._codes, codes)
+        found = pos < len(self._codes)
+        found[found] = self._codes[pos[found]] == codes[found]
+        if not found.all():
+            mk = np.unique(codes[~found])
+            m1, m2 = np.divmod(mk, base)
+            m1, m2 = m1 - 2, m2 - 2
+            n1, d1 = self.curve_forms(m1)
+            n2, d2 = self.curve_forms(m2)
+            forms = cs_cross(n1, d1, n2, d2)
+            scale = (np.abs(n1).sum(1) * np.abs(d2).sum(1) + np.abs(n2).sum(1) * np.abs(d1).sum(1))
+            real = np.abs(forms).max(axis=1) > 1e-13 * scale  # identical curves never cross
+            self.quartics += int(real.sum())
+            ri, rt = trig2_roots(forms[real], self.tol.angle)
+            owner = np.flatnonzero(real)[ri]
+            table = np.full((len(mk), 4), np.nan)
+            if owner.size:
+                first = np.searchsorted(owner, owner)  # owner is sorted: rank within its group
+                rank = np.arange(owner.size) - first
+                ok = rank < 4
+                table[owner[ok], rank[ok]] = rt[ok]
+            codes_all = np.concatenate([self._codes, mk])
+            rt_all = np.concatenate([self._rt, table])
+            o = np.argsort(codes_all, kind="stable")
+            self._codes, self._rt = codes_all[o], rt_all[o]
+            pos = np.searchsorted(self._codes, codes)
+        return self._rt[pos]
 
-    def sweep(self, lo: float, hi: float, events: np.ndarray):
-        """Leaf slabs over ``[lo, hi]``: list of ``(a, b, intervals)`` in θ order."""
+    def _split_angles(self, A: np.ndarray, B: np.ndarray):
+        """For slabs ``(A[i], B[i])``: ``(slab, theta)`` of every meeting of two bound curves that are
+        neighbours along ξ at the slab's middle, strictly inside the slab."""
+        M = 0.5 * (A + B)
+        blocking, lam, mu, lkey, ukey = self.evaluate(M)
+        vals = np.concatenate([np.where(blocking, lam, np.inf), np.where(blocking, mu, np.inf)], axis=1)
+        keys = np.concatenate([lkey, ukey], axis=1)
+        order = np.argsort(vals, axis=1, kind="stable")
+        sv = np.take_along_axis(vals, order, axis=1)
+        sk = np.take_along_axis(keys, order, axis=1)
+        k1, k2 = sk[:, :-1], sk[:, 1:]
+        ok = np.isfinite(sv[:, 1:]) & (k1 != k2) & ~((k1 < 0) & (k2 < 0))
+        rows, cols = np.nonzero(ok)
+        if rows.size == 0:
+            return rows, np.zeros(0)
+        codes = (k1[rows, cols].astype(np.int64) + 2) * (8 * self.K + 8) + (k2[rows, cols] + 2)
+        R = self._crossing_roots(codes)  # (n, 4)
+        a, b = A[rows][:, None], B[rows][:, None]
+        t = a + np.mod(R - a, 2 * math.pi)
         atol = self.tol.angle
-        ev = _unwrap_into(events, lo, hi)
+        inside = np.isfinite(t) & (t > a + atol) & (t < b - atol)
+        r2, c2 = np.nonzero(inside)
+        return rows[r2], t[r2, c2]
+
+    def sweep(self, lo: float, hi: float, events: tuple[np.ndarray, np.ndarray]):
+        """Leaf slabs over ``[lo, hi]``: list of ``(a, b, intervals)`` in θ order.
+
+        Slabs are refined level by level, every slab of a level in one batch.
+        """
+        atol = self.tol.angle
+        ev = self.relevant_events(events[0], events[1], lo, hi)
         cuts = np.unique(np.concatenate([[lo, hi], ev[(ev > lo + atol) & (ev < hi - atol)]]))
         cuts = _merge_sorted(cuts, atol)
-        stack = [(float(cuts[i]), float(cuts[i + 1])) for i in range(len(cuts) - 1)][::-1]
-        leaves = []
-        while stack:
-            a, b = stack.pop()
-            m = 0.5 * (a + b)
-            if b - a > 4 * atol:
-                extra = self._neighbour_events(m, a, b)
-                if extra.size:
-                    sub = _merge_sorted(np.unique(np.concatenate([[a, b], extra])), atol)
-                    stack.extend([(float(sub[i]), float(sub[i + 1])) for i in range(len(sub) - 1)][::-1])
-                    continue
-            self.slab_count += 1
-            leaves.append((a, b, self.free_intervals(m)))
-        return leaves
+        A, B = cuts[:-1].astype(float), cuts[1:].astype(float)
+        leaves_a, leaves_b = [], []
+        while A.size:
+            wide = B - A > 4 * atol
+            leaves_a.append(A[~wide])
+            leaves_b.append(B[~wide])
+            A, B = A[wide], B[wide]
+            if A.size == 0:
+                break
+            slab, th = self._split_angles(A, B)
+            has = np.zeros(A.size, dtype=bool)
+            has[slab] = True
+            leaves_a.append(A[~has])
+            leaves_b.append(B[~has])
+            if not has.any():
+                break
+            # split each slab with meetings at all of them
+            pts_slab = np.concatenate([slab, np.flatnonzero(has), np.flatnonzero(has)])
+            pts_t = np.concatenate([th, A[has], B[has]])
+            o = np.lexsort((pts_t, pts_slab))
+            pts_slab, pts_t = pts_slab[o], pts_t[o]
+            same = pts_slab[1:] == pts_slab[:-1]
+            gap = np.diff(pts_t)
+            # consecutive cut points of one slab make a sub-slab (merged where closer than atol)
+            keep = np.ones(pts_t.size, dtype=bool)
+            keep[1:] = ~same | (gap > atol)
+            # a slab's end must survive the merge
+            is_end = np.zeros(pts_t.size, dtype=bool)
+            is_end[:-1] = ~same
+            is_end[-1] = True
+            keep |= is_end
+            pts_slab, pts_t = pts_slab[keep], pts_t[keep]
+            same = pts_slab[1:] == pts_slab[:-1]
+            A, B = pts_t[:-1][same], pts_t[1:][same]
+        A_all = np.concatenate(leaves_a) if leaves_a else np.zeros(0)
+        B_all = np.concatenate(leaves_b) if leaves_b else np.zeros(0)
+        o = np.argsort(A_all, kind="stable")
+        A_all, B_all = A_all[o], B_all[o]
+        self.slab_count += len(A_all)
+        intervals = self.free_intervals(0.5 * (A_all + B_all))
+        return [(float(a), float(b), iv) for a, b, iv in zip(A_all, B_all, intervals)]
 
 
 def _unwrap_into(th: np.ndarray, lo: float, hi: float) -> np.ndarray:
@@ -240,6 +364,18 @@ def _unwrap_into(th: np.ndarray, lo: float, hi: float) -> np.ndarray:
         t = th + 2 * math.pi * k
         out.append(t[(t >= lo) & (t <= hi)])
     return np.concatenate(out)
+
+
+def _unwrap_into_indexed(idx: np.ndarray, th: np.ndarray, lo: float, hi: float):
+    out_i, out_t = [], []
+    k0 = math.floor(lo / (2 * math.pi)) - 1
+    k1 = math.floor(hi / (2 * math.pi)) + 1
+    for k in range(k0, k1 + 1):
+        t = th + 2 * math.pi * k
+        sel = (t >= lo) & (t <= hi)
+        out_i.append(idx[sel])
+        out_t.append(t[sel])
+    return np.concatenate(out_i), np.concatenate(out_t)
 
 
 def _merge_sorted(t: np.ndarray, atol: float) -> np.ndarray:
@@ -269,6 +405,24 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
             curves[key] = sweep.curve(key, ends.get(key))
         return curves[key]
 
+    # one identity per double contact: two pairs sharing a parallelogram side (part edges j-1, j at
+    # vertex I_j; obstacle edges k-1, k at vertex E_k) give the same exact curve under two keys
+    canon_of_label: dict = {}
+    canon_of_key: dict[int, int] = {}
+
+    def canon(key):
+        if key < 0:
+            return key
+        c = canon_of_key.get(key)
+        if c is None:
+            c = canon_of_label.setdefault(curve(key).contact, key)
+            canon_of_key[key] = c
+        return c
+
+    def canonical(intervals):
+        return [(canon(lk), canon(uk), lv, uv) for lk, uk, lv, uv in intervals]
+
+    leaves = [(a, b, canonical(iv)) for a, b, iv in leaves]
     records: list[list] = []
     open_: dict[tuple[int, int], list] = {}
     # (theta, faces ending, faces starting, keys of the slabs on either side)
@@ -305,7 +459,8 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
     out_faces = [Face(cd.contact, lo, hi, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f)
                  for lo, hi, (lk, uk) in records]
     vertices = []
-    for theta, ending, starting, around in boundaries:
+    at_boundary = [canonical(iv) for iv in sweep.free_intervals(np.array([b[0] for b in boundaries]))] if boundaries else []
+    for (theta, ending, starting, around), free_here in zip(boundaries, at_boundary):
         xtol = 16 * tol.position / max(seg_length(theta), 1e-300)
         entries = []
         for rec in ending + starting:
@@ -336,7 +491,7 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
         for lk, uk in around:
             lv, uv = sweep.curve_values(np.array([lk, uk]), theta)
             cover.append((lv - xtol, uv + xtol))
-        for lk, uk, lv, uv in sweep.free_intervals(theta):
+        for lk, uk, lv, uv in free_here:
             if not any(c0 <= lv and uv <= c1 for c0, c1 in cover):
                 out_faces.append(Face(cd.contact, theta, theta, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f))
                 if uv - lv <= xtol:
