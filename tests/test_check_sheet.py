@@ -230,3 +230,12 @@ def test_random_polyomino_tilings_pass_and_a_nudge_is_judged_like_the_oracle(n, 
     assert got == want
     outside = not covers(shapely.box(0, 0, n, n), parts[k].shape)
     assert any(p.kind.value == "outside" for p in res.problems) == (outside and max(abs(dx), abs(dy)) > tol)
+
+
+def test_an_invalid_polygon_is_reported_not_trusted():
+    bow = shapely.Polygon([(0, 0), (10, 10), (10, 0), (0, 10)])  # a bow tie: self-crossing
+    parts = [PlacedPart(PartRef("bow", 1, "b"), bow), PlacedPart(PartRef("square", 1, "s"), shapely.box(20, 0, 30, 10))]
+    res = check_sheet(rect_sheet(), parts)
+    assert "invalid" in kinds(res)
+    (p,) = [p for p in res.problems if p.kind.value == "invalid"]
+    assert p.parts[0].name == "bow" and "Self-intersection" in p.detail

@@ -59,5 +59,6 @@ def check_layout(layout: str | Path | dict, *, base_dir: str | Path | None = Non
         report.tolerance = max(report.tolerance, sheet.tol.position)
         report.least_gap = _least(report.least_gap, res.least_gap)
         report.least_margin = _least(report.least_margin, res.least_margin)
+    report.problems.sort(key=Problem.sort_key)
     report.seconds = time.perf_counter() - t0
     return report

@@ -165,6 +165,12 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
                                     measure=float(measure), where=_point(where),
                                     area=None if area is None else float(area), detail=detail))
 
+    valid = shapely.is_valid(geoms)
+    for k in np.flatnonzero(~valid):
+        reason = shapely.is_valid_reason(geoms[k])
+        add(ProblemKind.INVALID, (refs[k],), 0.0, shapely.point_on_surface(geoms[k]),
+            detail=f"the rebuilt polygon is not valid ({reason}): its checks prove nothing")
+
     # -- parts against parts ---------------------------------------------------
     tree = shapely.STRtree(geoms)
     overlapping: set[tuple[int, int]] = set()

@@ -19,6 +19,7 @@ class ProblemKind(str, enum.Enum):
     MARGIN = "margin"  # a part closer to the sheet's edge, holes or defects than the margin
     LENGTH = "length"  # strip: placed geometry beyond the length the layout reports
     MATRIX = "matrix"  # a matrix that disagrees with its x, y, angle_deg, mirrored and units
+    INVALID = "invalid"  # a rebuilt part polygon that is not valid (self-crossing): nothing about it is proven
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,10 @@ class Problem:
     where: tuple[float, float] | None = None
     area: float | None = None
     detail: str = ""
+
+    def sort_key(self) -> tuple:
+        order = list(ProblemKind).index(self.kind)
+        return (self.sheet, order, tuple((r.name, r.copy) for r in self.parts))
 
     def to_json(self) -> dict:
         return {
