@@ -32,7 +32,6 @@ def check(
 _LEGEND = ("measure: depth (2·area/perimeter of the overlap, or of the part beyond the sheet or in its "
            "holes) for overlap, part_in_part, outside, in_hole; the distance found for gap and margin; "
            "the excess for length; the displacement for matrix")
-# (invalid has no measure: the detail column of --json gives GEOS's reason)
 
 
 def _fmt(v: float | None) -> str:
@@ -57,9 +56,13 @@ def _print_report(report) -> None:
         table.add_column(col)
     for p in report.problems:
         where = "–" if p.where is None else f"({p.where[0]:.6g}, {p.where[1]:.6g})"
-        table.add_row(p.kind.value, str(p.sheet), ", ".join(str(r) for r in p.parts), _fmt(p.measure),
+        measure = "–" if p.kind.value == "invalid" else _fmt(p.measure)
+        table.add_row(p.kind.value, str(p.sheet), ", ".join(str(r) for r in p.parts), measure,
                       _fmt(p.area), where)
     console.print(table)
     console.print(_LEGEND, soft_wrap=True)
+    for p in report.problems:
+        if p.kind.value == "invalid":
+            console.print(f"{', '.join(str(r) for r in p.parts)} on sheet {p.sheet}: {p.detail}", soft_wrap=True)
     counts = ", ".join(f"{n} {k}" for k, n in report.counts.items() if n)
     console.print(f"[red]{len(report.problems)} problem(s)[/red]: {counts}")
