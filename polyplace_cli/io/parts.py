@@ -6,7 +6,8 @@ Tolerances, in the file's units (``chord`` is given in target units):
   by default ``min(0.05 mm, 5e-4 × the drawing's diameter)``;
 - gap: chain ends closer than this are joined; ``min(0.05 mm, 5e-4 ×
   diameter)``, at least ``1e-9 × diameter`` (CorelDraw exports leave 0.03 mm);
-- the true area comes from a second flattening at ``t / 8``.
+- the true area comes from a second flattening at ``min(t / 8, 2e-6 × diameter)``
+  (a circle's area then within 3e-6 relative).
 """
 
 from __future__ import annotations
@@ -69,7 +70,7 @@ def contents_of(drawing: Drawing, *, role: str = "parts", target_units: str | No
                        frame=sheet_frame)
     if not regions:
         raise InputError(f"{where}: no closed contour found; {_skipped_summary(report)}")
-    regions_with_area(drawing.curves, regions, tol=tol / 8.0, gap=gap, where=where, role=role,
+    regions_with_area(drawing.curves, regions, tol=min(tol / 8.0, 2e-6 * extent) if extent > 0 else tol / 8.0, gap=gap, where=where, role=role,
                       frame=sheet_frame)
     out = FileContents(path=where, report=report)
     stem = Path(where).stem
