@@ -11,8 +11,8 @@ Sheets and parts may be mixed: strings and ``Sheet``/``Part`` objects.
 - a part string is a DXF/SVG file or folder (every ``.dxf``/``.svg`` inside,
   sorted), with an optional ``:QUANTITY`` (``bracket.dxf:12``).
 
-Parts are read in the units of the first file sheet, so a layout has one unit
-(rectangles and strips take the parts' units).
+Parts are read in the units of the first file sheet, so a layout has one unit;
+with only rectangles and strips, in the units of the first part file.
 """
 
 from __future__ import annotations
@@ -55,8 +55,12 @@ def read_part_args(parts: Sequence[str | Part], options: NestOptions, target_uni
         from . import io
 
         for f in io.expand_sources([str(p)]):
-            out.extend(io.read_parts(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi,
-                                     target_units=target_units))
+            read = io.read_parts(f, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi,
+                                 target_units=target_units)
+            if target_units is None and read:
+                # no file sheet to take units from: the whole layout takes the first part file's
+                target_units = read[0].units
+            out.extend(read)
     if not out:
         raise InputError("no part given")
     return out

@@ -33,6 +33,11 @@ from .items import Item
 
 __all__ = ["Progress", "Search", "score"]
 
+#: share of order moves; the rest compact the best layout
+ORDER_SHARE = 0.5
+#: strip score: break ties of the length by the parts' mean far edge
+SECONDARY = True
+
 
 @dataclass(frozen=True)
 class Progress:
@@ -73,7 +78,13 @@ def score(state: LayoutState, strip: bool) -> tuple:
     """Smaller is better: unplaced items first, then length (strip) or sheets, their area, the last sheet's reach."""
     unplaced = len(state.unplaced)
     if strip:
-        return (unplaced, max((s.far() for s in state.sheets), default=0.0))
+        length = max((s.far() for s in state.sheets), default=0.0)
+        if SECONDARY:
+            # among equal lengths, prefer the layout whose parts reach less far on average (a gradient
+            # on the plateaus of the length)
+            n = max(1, sum(len(s.placed) for s in state.sheets))
+            return (unplaced, length, sum(p.far for s in state.sheets for p in s.placed) / n)
+        return (unplaced, length)
     area = sum(s.kind.area() for s in state.sheets)
     last = state.sheets[-1].far() if state.sheets else 0.0
     return (unplaced, len(state.sheets), area, last)
@@ -106,6 +117,8 @@ class Search:
         self.best_score: tuple | None = None
         self.interrupted = False
         self.partial: LayoutState | None = None
+        #: per move kind: [moves, improvements of the best, evaluations spent]
+        self.stats: dict[str, list[int]] = {}
 
     # -- reporting ----------------------------------------------------------
     def _report(self, phase: str, state: LayoutState, improved: bool = False) -> None:
@@ -214,6 +227,7 @@ class Search:
         return set(self.rng.sample(pool, min(k, len(pool)))) if pool else set()
 
     def _compact_strip(self, step: float) -> bool:
+        """Shorter strip and repair: the parts past the new bound, and the tail before it, go back in."""
         best = self.best
         length = self.best_score[1]
         bound = length - step
@@ -221,8 +235,16 @@ class Search:
             return False
         sheets = tuple(replace(s, bound=bound, failed=frozenset()) for s in best.sheets)
         state = LayoutState(sheets, best.unplaced)
-        out = {p.item for s in sheets for p in s.placed if p.far > bound + self.tol}
-        out |= self._ruin(state, out, self.rng.choice((0, 0, 1, 2, 3)))
+        placed = [p for s in sheets for p in s.placed]
+        out = {p.item for p in placed if p.far > bound + self.tol}
+        r = self.rng.random()
+        if r < 0.5:
+            # ruin the tail: every part reaching past a random line near the end
+            widest = max(self.engine.types[p.item.type].width_bound() for p in placed)
+            line = bound - self.rng.uniform(0.0, 1.5) * widest
+            out |= {p.item for p in placed if p.far > line}
+        else:
+            out |= self._ruin(state, out, self.rng.choice((0, 1, 2, 3)))
         state, removed = self.engine.remove(state, lambda s, p: p.item in out)
         state = self._repair(state, removed, bound)
         return state is not None and self._offer(state)
@@ -261,27 +283,36 @@ class Search:
         step = None
         try:
             while not self.budget.exhausted():
-                if self.rng.random() < 0.5:
+                before = self.budget.count
+                if self.rng.random() < ORDER_SHARE:
+                    kind = "order"
                     g = self._mutate(current.genome)
                     if g == current.genome:
                         continue
+                    improved = False
                     t = self.construct(g, current, worse_than=current_score)
-                    if t is None:
-                        continue
-                    s = score(t.final, self.strip)
-                    if not less(current_score, s, self.tol):  # ties accepted
-                        current, current_score = t, s
-                        self._offer(t.final)
+                    if t is not None:
+                        s = score(t.final, self.strip)
+                        if not less(current_score, s, self.tol):  # ties accepted
+                            current, current_score = t, s
+                            improved = self._offer(t.final)
                 elif self.strip:
+                    kind = "compact"
                     length = self.best_score[1]
                     if step is None:
                         step = 0.01 * length
-                    if self._compact_strip(step):
+                    improved = self._compact_strip(step)
+                    if improved:
                         step = min(step * 1.5, 0.05 * length)
                     else:
                         step = max(step * 0.8, 1e-4 * length)
                 else:
-                    self._compact_sheets()
+                    kind = "compact"
+                    improved = self._compact_sheets()
+                st = self.stats.setdefault(kind, [0, 0, 0])
+                st[0] += 1
+                st[1] += int(bool(improved))
+                st[2] += self.budget.count - before
         except Exhausted:
             pass
         self.interrupted = self.budget.stopped
