@@ -121,8 +121,8 @@ def test_closed_spline_is_conservative(tmp_path, seed, chord):
 @given(w=st.floats(5, 200), h=st.floats(5, 200), b=st.floats(-2.0, 2.0), chord=st.sampled_from([0.01, 0.05]))
 def test_bulged_polyline_is_conservative(tmp_path, w, h, b, chord):
     """A rectangle whose right side is an arc of any bulge, convex or concave."""
-    if abs(b) < 0.05 or (b < 0 and abs(b) * h / 2 > 0.9 * w):
-        b = 0.5
+    if abs(b) < 0.05 or b < -1 or (b < 0 and abs(b) * h / 2 > 0.9 * w):
+        b = 0.5  # a concave side must not cross the others
     doc = ezdxf.new("R2000")
     e = doc.modelspace().add_lwpolyline([(0, 0, 0), (w, 0, b), (w, h, 0), (0, h, 0)], format="xyb", close=True)
     [part] = read_parts(_save(doc, tmp_path), chord=chord)
