@@ -11,6 +11,7 @@ convolutions); the rest cannot bound the free space and are pruned.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -91,34 +92,64 @@ def part_edges(part: Shape, angle: float, eps: float) -> PartEdges:
     )
 
 
+def _ring_edges(ring: np.ndarray, eps: float, reverse: bool):
+    """One ring's edges with the free side on the left (``reverse`` for placed parts)."""
+    orig = np.arange(len(ring))
+    nxt = np.roll(ring, -1, axis=0)
+    keep = np.hypot(*(nxt - ring).T) > eps
+    ring = ring[keep]
+    orig = orig[keep]
+    if len(ring) < 3:
+        return None
+    if not reverse:
+        return ring, np.roll(ring, -1, axis=0), np.roll(ring, 1, axis=0), orig, orig, np.roll(orig, -1)
+    # reversed traversal: edge i (v_i -> v_{i+1}) is walked v_{i+1} -> v_i
+    return np.roll(ring, -1, axis=0), ring, np.roll(ring, -2, axis=0), orig, np.roll(orig, -1), orig
+
+
+#: per placed shape (by identity, while it lives): its oriented ring edges
+_EDGE_CACHE: "weakref.WeakKeyDictionary[Shape, dict]" = weakref.WeakKeyDictionary()
+
+
+def _shape_edges(shape: Shape, eps: float, reverse: bool, rings_used: int):
+    key = (eps, reverse, rings_used)
+    per = _EDGE_CACHE.get(shape)
+    if per is None:
+        per = {}
+        _EDGE_CACHE[shape] = per
+    got = per.get(key)
+    if got is None:
+        got = [_ring_edges(r, eps, reverse) for r in shape.rings[:rings_used]]
+        per[key] = got
+    return got
+
+
 def obstacle_edges(obstacles: ObstacleSet, eps: float) -> ObstacleEdges:
-    n_container = len(obstacles.container.rings) if obstacles.container is not None else 0
+    """Every obstacle edge, free side on the left, rings numbered as ``ObstacleSet.rings``.
+
+    A placed part's edges are computed once per shape object and reused by
+    every later query that has it among its obstacles (the nesting asks one
+    query per placement, each with all the parts placed so far).
+    """
+    groups = []
+    if obstacles.container is not None:
+        groups.append((obstacles.container, False, len(obstacles.container.rings)))
+    for p in obstacles.placed:
+        groups.append((p, True, len(p.rings) if obstacles.part_in_part else 1))
     starts, ends, prevs, rings, idx, sidx, eidx = [], [], [], [], [], [], []
-    for r, ring in enumerate(obstacles.rings):
-        orig = np.arange(len(ring))
-        nxt = np.roll(ring, -1, axis=0)
-        keep = np.hypot(*(nxt - ring).T) > eps
-        ring = ring[keep]
-        orig = orig[keep]
-        if len(ring) < 3:
-            continue
-        if r < n_container:
-            s, e, p = ring, np.roll(ring, -1, axis=0), np.roll(ring, 1, axis=0)
-            si, ei = orig, np.roll(orig, -1)
-            ix = orig
-        else:
-            # reversed traversal: edge i (v_i -> v_{i+1}) is walked v_{i+1} -> v_i
-            s, e = np.roll(ring, -1, axis=0), ring
-            p = np.roll(ring, -2, axis=0)
-            si, ei = np.roll(orig, -1), orig
-            ix = orig
-        starts.append(s)
-        ends.append(e)
-        prevs.append(p)
-        rings.append(np.full(len(s), r))
-        idx.append(ix)
-        sidx.append(si)
-        eidx.append(ei)
+    r = 0
+    for shape, reverse, used in groups:
+        for got in _shape_edges(shape, eps, reverse, used):
+            if got is not None:
+                s_, e_, p_, ix, si, ei = got
+                starts.append(s_)
+                ends.append(e_)
+                prevs.append(p_)
+                rings.append(np.full(len(s_), r))
+                idx.append(ix)
+                sidx.append(si)
+                eidx.append(ei)
+            r += 1
     if not starts:
         z = np.zeros((0, 2))
         zi = np.zeros(0, dtype=int)

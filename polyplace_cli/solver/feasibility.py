@@ -18,6 +18,8 @@ placements at once.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 import shapely
 
@@ -28,6 +30,16 @@ __all__ = ["AllowedRegion", "OVERLAP_ALLOWANCE"]
 
 #: how many position tolerances an overlap may reach and still be touching
 OVERLAP_ALLOWANCE = 4.0
+
+
+#: per placed shape (by identity, while it lives): its eroded material
+_ERODED: "weakref.WeakKeyDictionary[Shape, dict]" = weakref.WeakKeyDictionary()
+
+
+def _erode(g, d: float):
+    if not g.is_valid:
+        g = shapely.make_valid(g)
+    return shapely.buffer(g, -d, join_style="mitre", mitre_limit=10.0)
 
 
 class AllowedRegion:
@@ -47,15 +59,14 @@ class AllowedRegion:
                 [c.outer[::-1]])
             pieces.append(frame)
             pieces.extend(shapely.Polygon(h) for h in c.holes)
+        eroded = [e for e in (_erode(g, d) for g in pieces) if not e.is_empty]
         for p in obstacles.placed:
-            pieces.append(p.to_shapely() if obstacles.part_in_part else shapely.Polygon(p.outer))
-        eroded = []
-        for g in pieces:
-            if not g.is_valid:
-                g = shapely.make_valid(g)
-            e = shapely.buffer(g, -d, join_style="mitre", mitre_limit=10.0)
-            if not e.is_empty:
-                eroded.append(e)
+            key = (d, obstacles.part_in_part)
+            per = _ERODED.setdefault(p, {})
+            if key not in per:
+                per[key] = _erode(p.to_shapely() if obstacles.part_in_part else shapely.Polygon(p.outer), d)
+            if not per[key].is_empty:
+                eroded.append(per[key])
         self.pieces = eroded
         self.tree = shapely.STRtree(eroded) if eroded else None
 
