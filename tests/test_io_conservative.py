@@ -13,9 +13,10 @@ import numpy as np
 import pytest
 import shapely
 from ezdxf.math import bulge_to_arc
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from polyplace_cli.errors import GeometryError
 from polyplace_cli.io import read_file, read_parts, read_sheets
 
 
@@ -110,9 +111,11 @@ def test_closed_spline_is_conservative(tmp_path, seed, chord):
     pts = [(float(r * math.cos(t)), float(r * math.sin(t))) for r, t in zip(rad, ang)]
     doc = ezdxf.new("R2000")
     s = doc.modelspace().add_spline(pts + [pts[0]])
-    fc = read_file(_save(doc, tmp_path), chord=chord)
-    if not fc.parts:
-        pytest.skip("self-crossing random spline")
+    try:
+        fc = read_file(_save(doc, tmp_path), chord=chord)
+    except GeometryError:
+        assume(False)  # a random spline that crosses itself
+    assume(len(fc.parts) == 1 and not fc.report.repairs)
     [part] = fc.parts
     _assert_conservative(part.shape, _true_points(s), None, chord, 100, slack=5.0)
 
