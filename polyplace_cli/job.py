@@ -178,7 +178,9 @@ class PartSpec:
         """The part files this table names: the file, or a folder's files in sorted order."""
         return _folder_files(self.path)
 
-    def to_parts(self, job: "Job", options: NestOptions, target_units: str | None) -> list[Part]:
+    def to_parts(self, job: "Job", options: NestOptions, target_units: str | None) -> tuple[list[Part], str | None]:
+        """The parts read, and the layout's units: ``target_units``, or when
+        that is ``None`` the first part file's (as ``polyplace_cli.nest`` does)."""
         from . import io
 
         parts: list[Part] = []
@@ -188,6 +190,8 @@ class PartSpec:
                                      svg_dpi=options.svg_dpi, target_units=target_units)
             except InputError as err:
                 raise JobError(f"{job.where(self.line)}: part {self.source!r}: {err}") from None
+            if target_units is None and read:
+                target_units = read[0].units
             for part in read:
                 written = _member(self.label or self.source, file, self.path)
                 changes: dict[str, Any] = {"source": _relabel(part.source, file, written)}
@@ -198,7 +202,7 @@ class PartSpec:
                 if self.mirror is not None:
                     changes["mirror"] = self.mirror
                 parts.append(part.with_changes(**changes))
-        return parts
+        return parts, target_units
 
 
 def _member(label: str, file: Path, spec: Path) -> str:
@@ -258,14 +262,19 @@ class Job:
     def resolve(self) -> tuple[list[Sheet], list[Part], NestOptions]:
         """Read the sheets and parts through ``polyplace_cli.io``: ``(sheets, parts, options)``.
 
-        Parts are read in the units of the first file sheet (rectangles and
-        strips take the parts' units), so the whole layout has one unit.
+        Parts are read in the units of the first file sheet, else in those of
+        the first part file, so the whole layout has one unit (the rule of
+        ``polyplace_cli.nest``).
         """
         sheets = [s for spec in self.sheets for s in spec.to_sheets(self, self.options)]
         if not sheets:
-            raise JobError(f"{self.where(self.sheets[0].line)}: sheet {self.sheets[0].source!r}: no closed contour to use as a sheet")
+            raise JobError(f"{self.where(self.sheets[0].line)}: sheet {self.sheets[0].source!r}: "
+                           "no closed contour to use as a sheet")
         target = next((s.units for s in sheets if s.kind is SheetKind.FILE), None)
-        parts = [p for spec in self.parts for p in spec.to_parts(self, self.options, target)]
+        parts: list[Part] = []
+        for spec in self.parts:
+            read, target = spec.to_parts(self, self.options, target)
+            parts.extend(read)
         if not parts:
             raise JobError(f"{self.where(self.parts[0].line)}: [[parts]]: the part files hold no part")
         return sheets, parts, self.options
