@@ -124,11 +124,11 @@ class _Assembler:
     def _closed_ring(self, c: Curve) -> _Ring | None:
         pts, curved = _flatten(c, self.tol, self.bands)
         poly = _ring_polygon(pts)
+        if not poly.is_empty and not poly.is_valid:
+            poly = self._repair_self_intersection(poly, c.label)
         if poly.is_empty or poly.area <= self.gap * max(poly.length, self.gap) * 0.5:
             self.report.skip("contour", "degenerate (no area)")
             return None
-        if not poly.is_valid:
-            poly = self._repair_self_intersection(poly, c.label)
         return _Ring(poly, [c.label], set(c.specs), curved, c.group, c.fallback)
 
     def _repair_self_intersection(self, poly: Polygon, label: str) -> Polygon:

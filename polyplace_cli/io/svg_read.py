@@ -86,8 +86,9 @@ def svg_frame(svg, path: Path, svg_dpi: float, units: str | None, report: ReadRe
     m = re.fullmatch(r"([-+0-9.eE]+)\s*([a-zA-Z%]*)", width)
     unit = m.group(2).lower() if m else ""
     report.units = "mm"
-    if unit in _PHYSICAL:
-        k = 25.4 / svg_dpi
+    if unit in _PHYSICAL and float(svg.width or 0) > 0:
+        # mm per px from the stated width itself: svgelements' own mm-to-px constant is off by 5e-7
+        k = float(m.group(1)) * _PHYSICAL[unit] / float(svg.width)
         report.units_source = "svg width"
     elif units is not None:
         k = MM_PER_UNIT[normalize_units(units)]
