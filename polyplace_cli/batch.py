@@ -237,8 +237,15 @@ def execute(task: Task) -> JobResult:
 def _nest(job: Job, started: float):
     """Resolve and nest; a time limit counts from ``started``, as in ``polyplace nest``."""
     from .api import nest
+    from .nesting import oversized_parts
 
     sheets, parts, options = job.resolve()
+    too_big = oversized_parts(sheets, parts, options)
+    if too_big:  # invalid input, as for `polyplace nest` (exit 2), not a part left unplaced
+        p = too_big[0]
+        b = p.shape.bounds
+        raise InputError(f"{p.source}: part {p.name!r} ({b[2] - b[0]:.6g} x {b[3] - b[1]:.6g}, area {p.area:.6g}) "
+                         f"is larger than every sheet at its allowed angles")
     return nest(sheets, parts, options, started=started)
 
 

@@ -127,7 +127,9 @@ class SheetSpec:
     ``source`` is as written in the job (a path, or a ``WxH`` / ``strip:H``
     spec); ``path`` is the file or folder it names, resolved against the
     job's folder, or ``None`` for a spec, a ``size`` or a ``strip_height``.
-    ``label`` is how layouts name the file (see :meth:`Job.for_output`).
+    ``label`` is how layouts name the file: by default ``path`` (relative to
+    where the job was loaded from, as ``polyplace nest`` names its arguments);
+    see :meth:`Job.for_output`.
     """
 
     source: str
@@ -150,7 +152,7 @@ class SheetSpec:
                     read = io.read_sheets(file, units=options.units, layer=options.layer, svg_dpi=options.svg_dpi)
                 except InputError as err:
                     raise JobError(f"{job.where(self.line)}: sheet {self.source!r}: {err}") from None
-                written = _member(self.label or self.source, file, self.path)
+                written = _member(self.label or self.path.as_posix(), file, self.path)
                 sheets.extend(s.with_changes(source=_relabel(s.source, file, written)) for s in read)
         if self.count is not None:
             sheets = [s.with_changes(count=self.count) for s in sheets]
@@ -162,8 +164,8 @@ class PartSpec:
     """One ``[[parts]]`` table: a file or folder and its per-part settings.
 
     ``rotations`` and ``mirror`` are ``None`` when the table leaves them to
-    ``[options]``. ``label`` is how layouts name the file (see
-    :meth:`Job.for_output`).
+    ``[options]``. ``label`` is how layouts name the file, as for
+    :class:`SheetSpec`.
     """
 
     source: str
@@ -193,7 +195,7 @@ class PartSpec:
             if target_units is None and read:
                 target_units = read[0].units
             for part in read:
-                written = _member(self.label or self.source, file, self.path)
+                written = _member(self.label or self.path.as_posix(), file, self.path)
                 changes: dict[str, Any] = {"source": _relabel(part.source, file, written)}
                 if self.quantity is not None:
                     changes["quantity"] = self.quantity
@@ -592,12 +594,12 @@ def _sheet(c: _Checker, at: tuple, table: dict, folder: Path) -> SheetSpec:
         raise c.fail((*at, "source"), str(err)) from None
     if spec is not None:
         return SheetSpec(source=spec.source, count=count, line=line)
-    file, copies, label = _existing(c, (*at, "source"), source, folder)
+    file, copies = _existing(c, (*at, "source"), source, folder)
     if copies is not None:
         if count is not None:
             raise c.fail((*at, "count"), f"the source {source!r} already says {copies} copies")
         count = copies
-    return SheetSpec(source=source, path=file, count=count, line=line, label=label)
+    return SheetSpec(source=source, path=file, count=count, line=line)
 
 
 def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
@@ -605,7 +607,7 @@ def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
     if "source" not in table:
         raise c.fail(at, "needs a source (a part file or a folder of them)")
     source = c.check((*at, "source"), _text, table["source"])
-    file, copies, label = _existing(c, (*at, "source"), source, folder)
+    file, copies = _existing(c, (*at, "source"), source, folder)
     quantity = c.check((*at, "quantity"), lambda v: _integer(v, minimum=1), table["quantity"]) if "quantity" in table else None
     if copies is not None:
         if quantity is not None:
@@ -614,7 +616,7 @@ def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
     rotations = c.check((*at, "rotations"), _rotations, table["rotations"]) if "rotations" in table else None
     mirror = c.check((*at, "mirror"), _boolean, table["mirror"]) if "mirror" in table else None
     spec = PartSpec(source=source, path=file, quantity=quantity, rotations=rotations, mirror=mirror,
-                    line=c.line(at), label=label)
+                    line=c.line(at))
     if not spec.files():
         raise c.fail((*at, "source"), f"the folder {source!r} holds no {' or '.join(PART_SUFFIXES)} file")
     return spec
@@ -623,19 +625,17 @@ def _part(c: _Checker, at: tuple, table: dict, folder: Path) -> PartSpec:
 _COPIES = re.compile(r"^(?P<path>.+):(?P<n>\d+)$")
 
 
-def _existing(c: _Checker, at: tuple, source: str, folder: Path) -> tuple[Path, int | None, str | None]:
-    """The file or folder ``source`` names, the copies it says, and its path as
-    written when that differs from ``source`` (``x.dxf:3``: x.dxf, 3, "x.dxf").
-    It must exist."""
+def _existing(c: _Checker, at: tuple, source: str, folder: Path) -> tuple[Path, int | None]:
+    """The file or folder ``source`` names (``x.dxf:3`` is x.dxf, 3 copies); it must exist."""
     if not source.strip():
         raise c.fail(at, "is empty")
     file = folder / Path(source).expanduser()
     if file.exists():
-        return file, None, None
+        return file, None
     m = _COPIES.match(source)
     if m and (folder / m.group("path")).exists():
         copies = int(m.group("n"))
         if copies < 1:
             raise c.fail(at, f"{source!r}: the number of copies must be ≥ 1")
-        return folder / m.group("path"), copies, m.group("path")
+        return folder / m.group("path"), copies
     raise c.fail(at, f"no such file or folder: {source!r} (looked for {file})")

@@ -37,7 +37,7 @@ def _dxf(path: Path, ring, hole: float = 0.0) -> None:
 
 @pytest.fixture(scope="module")
 def jobs(tmp_path_factory) -> list[Path]:
-    """Three small jobs with deterministic budgets; one leaves a part unplaced."""
+    """Four small jobs with deterministic budgets; one leaves parts unplaced."""
     root = tmp_path_factory.mktemp("jobs")
     (root / "parts").mkdir()
     for name, ring in PARTS.items():
@@ -65,6 +65,20 @@ quantity = 2
 [options]
 evaluations = 30
 seed = 3
+""",
+        "long": """
+# long enough (about 2 s) to be killed mid-job
+[sheet]
+size = [300, 200]
+[[parts]]
+source = "parts/bracket.dxf"
+quantity = 3
+rotations = [0, 180]
+[[parts]]
+source = "parts/plate.dxf:2"
+[options]
+spacing = 2
+evaluations = 150
 """,
         "crowded": """
 [sheet]
@@ -119,10 +133,10 @@ def local_run(jobs, tmp_path_factory):
 
 def test_local_batch(local_run, jobs):
     report, out, lines = local_run
-    assert [r.status for r in report.results] == [Status.OK, Status.OK, Status.UNPLACED]
+    assert [r.status for r in report.results] == [Status.OK, Status.OK, Status.OK, Status.UNPLACED]
     assert report.exit_code == 1
-    assert sorted(n for n, _, _ in lines) == ["crowded", "sheets", "strip"], "one line per finished job"
-    assert [(d, t) for _, d, t in lines] == [(1, 3), (2, 3), (3, 3)]
+    assert sorted(n for n, _, _ in lines) == ["crowded", "long", "sheets", "strip"], "one line per finished job"
+    assert [(d, t) for _, d, t in lines] == [(1, 4), (2, 4), (3, 4), (4, 4)]
     summary = json.loads((out / BATCH_FILE).read_text())
     for entry, result in zip(summary["jobs"], report.results):
         layout = json.loads((out / entry["name"] / "layout.json").read_text())
@@ -157,6 +171,18 @@ def test_a_rerun_gives_the_same_bytes(local_run, jobs, tmp_path):
     assert tree(tmp_path / "out") == tree(out)
 
 
+def test_a_part_larger_than_every_sheet_is_invalid_input(jobs, tmp_path):
+    """As for `polyplace nest` (exit 2), not a part left unplaced (exit 1)."""
+    big = tmp_path / "big.dxf"
+    _dxf(big, [(0, 0), (500, 0), (500, 500), (0, 500)])
+    job = tmp_path / "big.toml"
+    job.write_text(f'[sheet]\nsize = [300, 200]\n[[parts]]\nsource = "{big}"\n')
+    report = run_batch([job, jobs[-1]], tmp_path / "out", workers=2)
+    assert [r.status for r in report.results] == [Status.INVALID, Status.UNPLACED]
+    assert "larger than every sheet" in report.results[0].message and report.exit_code == 2
+    assert not (tmp_path / "out" / "big").exists()
+
+
 def _kill_when_running(pids, delay: float, killed: list) -> threading.Thread:
     """Kill the first process in ``pids()`` after ``delay`` seconds of the job running."""
     def run():
@@ -185,8 +211,9 @@ def test_a_local_worker_killed_mid_job_costs_only_time(local_run, jobs, tmp_path
     report = run_batch(jobs, tmp_path / "out", workers=2)
     watcher.join()
     assert killed, "a worker process was killed"
-    assert max(r.attempts for r in report.results) >= 2, "some job ran again"
-    assert not any(r.worker.endswith(f":{killed[0]}") for r in report.results)
+    rerun = [r for r in report.results if r.attempts >= 2]
+    assert rerun, "some job ran again"
+    assert not any(r.worker.endswith(f":{killed[0]}") for r in rerun)
     assert tree(tmp_path / "out") == tree(out)
 
 
@@ -222,14 +249,15 @@ def test_a_dask_worker_killed_mid_job_reruns_elsewhere(cluster, local_run, jobs,
 
         killed: list[int] = []
         watcher = _kill_when_running(busy_pids, 0.3, killed)
-        report = run_batch(jobs[:1], tmp_path / "out", scheduler=cluster.scheduler_address)
+        long = [j for j in jobs if j.stem == "long"]
+        report = run_batch(long, tmp_path / "out", scheduler=cluster.scheduler_address)
         watcher.join()
     finally:
         watch.close()
     assert killed, "a worker was killed"
     assert report.results[0].status is Status.OK
     assert not report.results[0].worker.endswith(f":{killed[0]}"), "the result came from another worker"
-    expected = {k: v for k, v in tree(out).items() if k.startswith("sheets/")}
+    expected = {k: v for k, v in tree(out).items() if k.startswith("long/")}
     got = tree(tmp_path / "out")
-    assert {k: v for k, v in got.items() if k.startswith("sheets/")} == expected
+    assert {k: v for k, v in got.items() if k.startswith("long/")} == expected
     assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]

@@ -91,3 +91,13 @@ def test_parts_in_inches_join_a_layout_in_mm():
     assert {p.units for p in parts} == {"mm"}
     inch = next(p for p in parts if p.name == "plate_in")
     assert inch.unit_scale == pytest.approx(25.4)
+
+
+def test_a_job_names_its_files_as_nest_names_its_arguments(monkeypatch):
+    """Without for_output, layouts name files by their path from where the job
+    was loaded, which polyplace check finds from there (as for nest's arguments)."""
+    monkeypatch.chdir(ROOT)
+    sheets, parts, _ = load_job("samples/ci/sheet.toml").resolve()
+    assert sheets[0].source == "samples/ci/../sheet.dxf"
+    assert {p.source for p in parts} == {f"samples/ci/../parts/{n}" for n in ("bracket.dxf", "washer.dxf", "gasket.svg")}
+    assert all(Path(p.source).is_file() for p in parts)
