@@ -72,18 +72,22 @@ class Placer:
         self.part_in_part = part_in_part
         self.strict = strict_enabled()
         self.rejected = 0  # candidates of the solver that failed the overlap check
-        from ..solver import fixed  # the lead's fixed-angle solver
+        from ..solver.incremental import IncrementalSolver
 
-        self._fixed_mod = fixed
+        # one incremental solver for the whole run: its states are kept per prefix
+        # of each sheet's placed parts, so replayed prefixes cost nothing
+        self._incremental = IncrementalSolver(tol, part_in_part)
         self._rotation_mod = None
 
     # -- the solver, in one place ------------------------------------------
     def _prepare(self, obstacles: ObstacleSet):
-        """The solver's query object for one obstacle set (prepared once, asked per orientation)."""
-        return self._fixed_mod.FixedAngleSolver(obstacles, self.tol)
+        """The solver's query context for one obstacle set (prepared once, asked per orientation)."""
+        return (obstacles, self._incremental.allowed(obstacles.container, obstacles.placed))
 
     def _fixed(self, solver, shape: Shape, angle: float) -> FreeVertex | None:
-        return solver.bottom_left(shape, angle)
+        obstacles, allowed = solver
+        # shapes are recognized by identity: the base shapes of a part type persist for the run
+        return self._incremental.bottom_left(shape, shape, angle, obstacles.container, obstacles.placed, allowed)
 
     def _rotating(self, shape: Shape, obstacles: ObstacleSet) -> FreeVertex | None:
         if self._rotation_mod is None:

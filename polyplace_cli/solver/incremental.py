@@ -1,0 +1,399 @@
+"""Bottom-left queries over a growing layout, at a cost that follows the nearby edges.
+
+The nesting asks the same question again and again: where does this part go,
+now that one more part was placed? Two monotonicity facts make the answer
+incremental:
+
+- adding an obstacle never enlarges the free space (ALGORITHM.md §4): the
+  contact regions against the new layout are the old ones clipped by the new
+  obstacle's forbidden parallelograms, plus the contact regions of the new
+  obstacle's own contacts clipped by every parallelogram near them;
+- adding an obstacle never makes an infeasible placement feasible, so a
+  candidate vertex once found infeasible is never tested again.
+
+A state holds the contact regions of one part at one angle against one
+container and a sequence of placed parts. States are immutable in what they
+answer and are kept per *prefix* of the placed sequence, so a search that
+replays a prefix of an order (the nesting does) extends the longest cached
+prefix instead of starting over. The work per placement is the new
+obstacle's contacts against the parallelograms near it and the old regions
+near it against the new parallelograms: the placement step's cost follows the
+nearby edges, not the whole layout.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import Shape, Tolerance
+from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, contact_segments, part_edges
+from .feasibility import AllowedRegion
+from .intervals import Parallelograms, free_intervals, next_in_ring, parallelograms
+from .types import Contact, ContactKind, FreeVertex, ObstacleSet
+
+__all__ = ["IncrementalSolver"]
+
+_KINDS = (ContactKind.VERTEX_EDGE, ContactKind.EDGE_VERTEX)
+
+
+def _edges_of(shape: Shape, eps: float, reverse: bool, rings: int, ring0: int) -> ObstacleEdges:
+    parts = [(_ring_edges(r, eps, reverse), ring0 + i) for i, r in enumerate(shape.rings[:rings])]
+    parts = [(g, r) for g, r in parts if g is not None]
+    if not parts:
+        z = np.zeros((0, 2))
+        zi = np.zeros(0, dtype=int)
+        return ObstacleEdges(z, z, z, zi, zi, zi, zi)
+    cols = list(zip(*[g for g, _ in parts]))
+    ring = np.concatenate([np.full(len(g[0]), r) for g, r in parts])
+    s, e, p, ix, si, ei = (np.concatenate(c) for c in cols)
+    return ObstacleEdges(s, e, p, ring, ix, si, ei)
+
+
+def _concat_edges(a: ObstacleEdges, b: ObstacleEdges) -> ObstacleEdges:
+    return ObstacleEdges(*(np.concatenate([getattr(a, f), getattr(b, f)]) for f in
+                           ("start", "end", "prev", "ring", "index", "start_index", "end_index")))
+
+
+def _concat_para(qs: list[Parallelograms], offsets: list[int]) -> Parallelograms:
+    return Parallelograms(np.concatenate([q.j for q in qs]), np.concatenate([q.k + o for q, o in zip(qs, offsets)]),
+                          np.concatenate([q.a for q in qs]), np.concatenate([q.b for q in qs]),
+                          np.concatenate([q.lo for q in qs]), np.concatenate([q.hi for q in qs]))
+
+
+@dataclass(eq=False)
+class _Obstacle:
+    """One obstacle (the container, or a placed part) as seen by one part at one angle."""
+
+    edges: ObstacleEdges  # rings numbered globally
+    para: Parallelograms  # forbidden parallelograms of (part edge, this obstacle's edge)
+    lo: np.ndarray  # bounding box of the translations where the part meets it
+    hi: np.ndarray
+
+
+@dataclass(eq=False)
+class _State:
+    """Contact regions of one part at one angle against a container and placed parts."""
+
+    placed: tuple[Shape, ...]
+    rings: int  # obstacle rings so far (global numbering)
+    obstacles: list[_Obstacle]
+    p0: np.ndarray  # (N, 2) piece ends
+    p1: np.ndarray
+    lab: np.ndarray  # (N, 5) the piece's own contact: kind, part ring, part index, obstacle ring, index
+    lab0: np.ndarray  # (N, 5) the other contact at p0
+    lab1: np.ndarray  # (N, 5) the other contact at p1
+    bad0: np.ndarray  # (N,) p0 known infeasible (forever: feasibility only shrinks)
+    bad1: np.ndarray
+
+
+class IncrementalSolver:
+    """Bottom-left queries of many parts over layouts that grow one placed part at a time.
+
+    ``bottom_left(key, part, angle, container, placed)``: ``key`` names the
+    part (and orientation) for the caches, ``part`` its shape, ``placed`` the
+    placed (already grown) shapes in placement order. Shapes are recognized
+    by identity: pass the same objects again for the prefix to be reused.
+    """
+
+    def __init__(self, tol: Tolerance, part_in_part: bool = True, max_states: int = 20000):
+        self.tol = tol
+        self.part_in_part = part_in_part
+        self.max_states = max_states
+        self._states: OrderedDict = OrderedDict()
+        self._parts: dict = {}
+        self._allowed: dict = {}
+        self._eroded_owner = weakref.WeakValueDictionary()
+        self.stats = {"queries": 0, "extended": 0, "started": 0, "feasibility_tests": 0}
+
+    # -- states ------------------------------------------------------------------
+    def _part(self, key, part: Shape, angle: float) -> PartEdges:
+        got = self._parts.get((key, angle))
+        if got is None:
+            got = part_edges(part, angle, self.tol.position)
+            self._parts[(key, angle)] = got
+        return got
+
+    def _window(self, P: PartEdges, container: Shape):
+        plo, phi = P.start.min(axis=0), P.start.max(axis=0)
+        slack = 2 * self.tol.position
+        return container.outer.min(axis=0) - plo - slack, container.outer.max(axis=0) - phi + slack
+
+    def _obstacle(self, P: PartEdges, shape: Shape, reverse: bool, ring0: int) -> _Obstacle:
+        rings = len(shape.rings) if (not reverse or self.part_in_part) else 1
+        E = _edges_of(shape, self.tol.position, reverse, rings, ring0)
+        Q = parallelograms(P, E, self.tol.position)
+        b = np.asarray(shape.bounds)
+        plo, phi = P.start.min(axis=0), P.start.max(axis=0)
+        return _Obstacle(E, Q, b[:2] - phi, b[2:] - plo)
+
+    def _state(self, key, part: Shape, angle: float, container: Shape, placed: tuple[Shape, ...]) -> _State:
+        ids = tuple(id(p) for p in placed)
+        base = (key, angle, container)  # objects, not ids: the cache keeps them alive
+        got = self._states.get(base + ids)
+        if got is not None and all(a is b for a, b in zip(got.placed, placed)):
+            self._states.move_to_end(base + ids)
+            return got
+        # the longest cached prefix
+        state = None
+        for n in range(len(placed) - 1, -1, -1):
+            s = self._states.get(base + ids[:n])
+            if s is not None and all(a is b for a, b in zip(s.placed, placed[:n])):
+                state = s
+                break
+        P = self._part(key, part, angle)
+        if state is None:
+            state = self._start(P, container)
+            self._remember(base, state)
+            self.stats["started"] += 1
+        while len(state.placed) < len(placed):
+            state = self._extend(P, container, state, placed[len(state.placed)])
+            self._remember(base, state)
+            self.stats["extended"] += 1
+        return state
+
+    def _remember(self, base, state: _State) -> None:
+        k = base + tuple(id(p) for p in state.placed)
+        self._states[k] = state
+        self._states.move_to_end(k)
+        while len(self._states) > self.max_states:
+            self._states.popitem(last=False)
+
+    def _start(self, P: PartEdges, container: Shape) -> _State:
+        ob = self._obstacle(P, container, False, 0)
+        C = contact_segments(P, ob.edges)
+        state = _State((), len(container.rings), [ob], *self._empty())
+        return self._add_pieces(P, container, state, C, ob.edges, ob.para, [ob])
+
+    @staticmethod
+    def _empty():
+        z2 = np.zeros((0, 2))
+        z5 = np.zeros((0, 5), dtype=np.int64)
+        zb = np.zeros(0, dtype=bool)
+        return z2, z2, z5, z5, z5, zb, zb
+
+    def _extend(self, P: PartEdges, container: Shape, state: _State, shape: Shape) -> _State:
+        ob = self._obstacle(P, shape, True, state.rings)
+        rings = state.rings + (len(shape.rings) if self.part_in_part else 1)
+        # 1. the old contact regions near the new obstacle, clipped by its parallelograms
+        lo = np.minimum(state.p0, state.p1)
+        hi = np.maximum(state.p0, state.p1)
+        near = np.all(hi >= ob.lo, axis=1) & np.all(lo <= ob.hi, axis=1)
+        keep = ~near
+        parts = [tuple(a[keep] for a in (state.p0, state.p1, state.lab, state.lab0, state.lab1, state.bad0,
+                                         state.bad1))]
+        idx = np.nonzero(near)[0]
+        if len(idx) and ob.para.count:
+            C = ContactSegments(state.p0[idx], state.p1[idx], np.zeros(len(idx), dtype=int), idx, idx)
+            F = free_intervals(C, ob.para, self.tol.position)
+            src = idx[F.contact]
+            d = state.p1[src] - state.p0[src]
+            n0 = state.p0[src] + F.x0[:, None] * d
+            n1 = state.p0[src] + F.x1[:, None] * d
+            l0 = np.where((F.end0 < 0)[:, None], state.lab0[src], self._labels_of(P, ob, F, F.end0))
+            l1 = np.where((F.end1 < 0)[:, None], state.lab1[src], self._labels_of(P, ob, F, F.end1))
+            b0 = np.where(F.end0 < 0, state.bad0[src], False)
+            b1 = np.where(F.end1 < 0, state.bad1[src], False)
+            parts.append((n0, n1, state.lab[src], l0, l1, b0, b1))
+        elif len(idx):
+            parts.append(tuple(a[idx] for a in (state.p0, state.p1, state.lab, state.lab0, state.lab1,
+                                                state.bad0, state.bad1)))
+        merged = _State(state.placed + (shape,), rings, state.obstacles + [ob],
+                        *(np.concatenate([p[i] for p in parts]) for i in range(7)))
+        # 2. the new obstacle's own contacts, clipped by every parallelogram near them
+        C = contact_segments(P, ob.edges)
+        los = np.array([o.lo for o in merged.obstacles])
+        his = np.array([o.hi for o in merged.obstacles])
+        meet = np.all(his >= ob.lo, axis=1) & np.all(los <= ob.hi, axis=1)
+        nearby = [merged.obstacles[i] for i in np.nonzero(meet)[0]]
+        return self._add_pieces(P, container, merged, C, ob.edges, None, nearby)
+
+    def _add_pieces(self, P, container, state: _State, C: ContactSegments, E: ObstacleEdges, Q, nearby) -> _State:
+        wlo, whi = self._window(P, container)
+        ok = np.all(np.maximum(C.a, C.b) >= wlo, axis=1) & np.all(np.minimum(C.a, C.b) <= whi, axis=1)
+        C = C.take(ok)
+        if C.count == 0:
+            return state
+        # all parallelograms of the nearby obstacles, their edges in one numbering
+        edges = nearby[0].edges
+        offsets = [0]
+        for o in nearby[1:]:
+            offsets.append(len(edges.start))
+            edges = _concat_edges(edges, o.edges)
+        Qall = _concat_para([o.para for o in nearby], offsets)
+        # the contacts' obstacle edges are numbered in E; find them in `edges`
+        own = next(i for i, o in enumerate(nearby) if o.edges is E)
+        C = ContactSegments(C.a, C.b, C.kind, C.pj, C.ek + offsets[own])
+        F = free_intervals(C, Qall, self.tol.position)
+        a = C.a[F.contact]
+        d = C.b[F.contact] - a
+        lab = self._own_labels(P, edges, C, F.contact)
+        l0 = self._end_labels(P, edges, C, Qall, F, F.end0, True)
+        l1 = self._end_labels(P, edges, C, Qall, F, F.end1, False)
+        n = F.count
+        return _State(state.placed, state.rings, state.obstacles,
+                      np.concatenate([state.p0, a + F.x0[:, None] * d]),
+                      np.concatenate([state.p1, a + F.x1[:, None] * d]),
+                      np.concatenate([state.lab, lab]), np.concatenate([state.lab0, l0]),
+                      np.concatenate([state.lab1, l1]),
+                      np.concatenate([state.bad0, np.zeros(n, dtype=bool)]),
+                      np.concatenate([state.bad1, np.zeros(n, dtype=bool)]))
+
+    # -- labels (Contact fields as int rows) ------------------------------------------
+    @staticmethod
+    def _own_labels(P: PartEdges, E: ObstacleEdges, C: ContactSegments, c: np.ndarray) -> np.ndarray:
+        j, k, kind = C.pj[c], C.ek[c], C.kind[c]
+        oidx = np.where(kind == 0, E.index[k], E.start_index[k])
+        return np.column_stack([kind, P.ring[j], P.index[j], E.ring[k], oidx])
+
+    @staticmethod
+    def _end_labels(P, E, C, Q, F, code, at_start: bool) -> np.ndarray:
+        out = np.zeros((len(code), 5), dtype=np.int64)
+        pnext = next_in_ring(P.ring)
+        seg = code < 0
+        c = F.contact
+        # the contact segment's own end: vertex on vertex
+        j, k, kind = C.pj[c], C.ek[c], C.kind[c]
+        ve = kind == 0
+        v_ev = E.start_index[k] if at_start else E.end_index[k]
+        jj = j if at_start else pnext[j]
+        seg_rows = np.where(ve[:, None],
+                            np.column_stack([np.ones_like(kind), P.ring[j], P.index[j], E.ring[k], v_ev]),
+                            np.column_stack([np.zeros_like(kind), P.ring[jj], P.index[jj], E.ring[k], E.index[k]]))
+        out[seg] = seg_rows[seg]
+        if (~seg).any():
+            row, q = np.divmod(code[~seg], 4)
+            pair = F.pair_parallelogram[row]
+            j2, k2 = Q.j[pair], Q.k[pair]
+            jn = pnext[j2]
+            rows = np.empty((len(pair), 5), dtype=np.int64)
+            for qq, (kd, jx) in enumerate(((0, j2), (0, jn), (1, j2), (1, j2))):
+                m = q == qq
+                if not m.any():
+                    continue
+                if kd == 0:
+                    rows[m] = np.column_stack([np.zeros(m.sum(), dtype=int), P.ring[jx[m]], P.index[jx[m]],
+                                               E.ring[k2[m]], E.index[k2[m]]])
+                else:
+                    vv = E.start_index[k2[m]] if qq == 2 else E.end_index[k2[m]]
+                    rows[m] = np.column_stack([np.ones(m.sum(), dtype=int), P.ring[jx[m]], P.index[jx[m]],
+                                               E.ring[k2[m]], vv])
+            out[~seg] = rows
+        return out
+
+    def _labels_of(self, P: PartEdges, ob: _Obstacle, F, code) -> np.ndarray:
+        """Labels of clip ends made by the new obstacle's parallelograms (rows with code >= 0)."""
+        out = np.zeros((len(code), 5), dtype=np.int64)
+        m = code >= 0
+        if m.any():
+            n = int(m.sum())
+            dummy = ContactSegments(np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1, dtype=int),
+                                    np.zeros(1, dtype=int), np.zeros(1, dtype=int))
+            out[m] = self._end_labels(P, ob.edges, dummy, ob.para, _Remap(n, F.pair_parallelogram), code[m], True)
+        return out
+
+    # -- the query ---------------------------------------------------------------
+    def allowed(self, container: Shape, placed: tuple[Shape, ...]) -> AllowedRegion:
+        return AllowedRegion(ObstacleSet(container, placed, self.part_in_part), self.tol)
+
+    def bottom_left(self, key, part: Shape, angle: float, container: Shape,
+                    placed: tuple[Shape, ...], allowed: AllowedRegion | None = None) -> FreeVertex | None:
+        """The feasible free double contact of least x, then least y, of ``part``'s reference point."""
+        self.stats["queries"] += 1
+        state = self._state(key, part, angle, container, tuple(placed))
+        P = self._part(key, part, angle)
+        wlo, whi = self._window(P, container)
+        if np.any(wlo > whi):
+            return None
+        ends = np.concatenate([state.p0, state.p1])
+        bad = np.concatenate([state.bad0, state.bad1])
+        inside = np.all(ends >= wlo, axis=1) & np.all(ends <= whi, axis=1) & ~bad
+        cand = np.nonzero(inside)[0]
+        if len(cand) == 0:
+            return None
+        order = cand[np.lexsort((ends[cand, 1], ends[cand, 0]))]
+        if allowed is None:
+            allowed = self.allowed(container, tuple(placed))
+        tol = self.tol.position
+        n = len(state.p0)
+        best = None
+        i = 0
+        chunk = 8
+        while i < len(order):
+            if best is not None and ends[order[i], 0] > ends[best, 0] + tol:
+                break
+            sel = order[i:i + chunk]
+            ok = allowed.contains(part, angle, ends[sel])
+            self.stats["feasibility_tests"] += len(sel)
+            for e, good in zip(sel, ok):
+                if not good:
+                    (state.bad0 if e < n else state.bad1)[e % n] = True
+                elif best is None:
+                    best = e
+                elif ends[e, 0] <= ends[best, 0] + tol and ends[e, 1] < ends[best, 1]:
+                    best = e  # the same x within tol, lower
+            i += len(sel)
+            chunk = min(64, chunk * 2)
+        if best is None:
+            return None
+        f = best % n
+        c1, c2 = _contact(state.lab[f]), _contact(state.lab0[f] if best < n else state.lab1[f])
+        x, y = _exact_double_contact(part, angle, container, placed, self.part_in_part, c1, c2,
+                                     ends[best], 16 * tol)
+        return FreeVertex(x, y, (c1, c2), angle)
+
+
+class _Remap:
+    """Just enough of a FreeIntervals to label clip ends (contact 0 of a one-row dummy)."""
+
+    def __init__(self, n: int, pair_parallelogram: np.ndarray):
+        self.contact = np.zeros(n, dtype=int)
+        self.pair_parallelogram = pair_parallelogram
+
+
+def _contact_line(part_rings, obstacle_rings, c: Contact):
+    """The line of translations realizing contact ``c``: a base point and a direction."""
+    pr = part_rings[c.part_ring]
+    orr = obstacle_rings[c.obstacle_ring]
+    if c.kind is ContactKind.VERTEX_EDGE:
+        p = pr[c.part_index]
+        a, b = orr[c.obstacle_index], orr[(c.obstacle_index + 1) % len(orr)]
+        return a - p, b - a
+    v = orr[c.obstacle_index]
+    a, b = pr[c.part_index], pr[(c.part_index + 1) % len(pr)]
+    return v - a, a - b
+
+
+def _exact_double_contact(part, angle, container, placed, part_in_part, c1, c2, approx, reach):
+    """The double contact recomputed from its two contacts' lines (clipping rounds twice).
+
+    Falls back to ``approx`` where the lines are parallel or the intersection
+    is farther than ``reach`` from it (a degenerate label).
+    """
+    from ..geometry import rotation_matrix
+
+    R = rotation_matrix(angle)
+    part_rings = [r @ R.T for r in part.rings]
+    obstacle_rings = list(container.rings)
+    for p in placed:
+        obstacle_rings.extend(p.rings if part_in_part else (p.outer,))
+    try:
+        b1, d1 = _contact_line(part_rings, obstacle_rings, c1)
+        b2, d2 = _contact_line(part_rings, obstacle_rings, c2)
+    except IndexError:
+        return float(approx[0]), float(approx[1])
+    den = d1[0] * d2[1] - d1[1] * d2[0]
+    if abs(den) <= 1e-12 * np.hypot(*d1) * np.hypot(*d2):
+        return float(approx[0]), float(approx[1])
+    t = ((b2[0] - b1[0]) * d2[1] - (b2[1] - b1[1]) * d2[0]) / den
+    u = b1 + t * d1
+    if np.hypot(*(u - approx)) > reach:
+        return float(approx[0]), float(approx[1])
+    return float(u[0]), float(u[1])
+
+
+def _contact(row) -> Contact:
+    return Contact(_KINDS[int(row[0])], int(row[1]), int(row[2]), int(row[3]), int(row[4]))

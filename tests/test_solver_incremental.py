@@ -1,0 +1,83 @@
+"""The incremental bottom-left solver answers exactly what the fixed-angle solver answers."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from polyplace_cli.geometry import Shape, Tolerance
+from polyplace_cli.solver import FixedAngleSolver, ObstacleSet
+from polyplace_cli.solver.incremental import IncrementalSolver
+
+from shapes import comb, frame, l_shape, rect, star, star_polygons
+
+
+def greedy(parts, angles, container, tol, incremental: bool, part_in_part=True):
+    inc = IncrementalSolver(tol, part_in_part)
+    placed: list[Shape] = []
+    answers = []
+    for s in parts:
+        best = None
+        for a in angles:
+            if incremental:
+                v = inc.bottom_left(s, s, a, container, tuple(placed))
+            else:
+                v = FixedAngleSolver(ObstacleSet(container, tuple(placed), part_in_part), tol).bottom_left(s, a)
+            answers.append(None if v is None else (round(v.x, 9), round(v.y, 9)))
+            if v is not None and (best is None or (v.x, v.y) < (best[1].x, best[1].y)):
+                best = (a, v)
+        if best is not None:
+            placed.append(s.placed(best[0], best[1].x, best[1].y))
+    return answers, placed, inc
+
+
+@pytest.mark.parametrize("part_in_part", [True, False])
+def test_same_answers_as_the_full_solver(part_in_part):
+    parts = [frame(4, 2), rect(0, 0, 2, 2), star(5, 0.6, 1.4), comb(3, 3, 2, 1), l_shape(3, 1), rect(0, 0, 1, 3)] * 3
+    container = Shape(rect(0, 0, 16, 9).outer, (rect(7, 3, 9, 5).outer,))
+    tol = Tolerance.for_bounds(container.bounds)
+    angles = [0.0, math.pi / 2]
+    a, pa, _ = greedy(parts, angles, container, tol, False, part_in_part)
+    b, pb, inc = greedy(parts, angles, container, tol, True, part_in_part)
+    assert a == b
+    assert inc.stats["extended"] > 0
+
+
+def test_exact_fits_survive_the_increments():
+    # four 5x5 squares fill a 10x10 sheet exactly; the last one has a single point
+    sq = rect(0, 0, 5, 5)
+    container = rect(0, 0, 10, 10)
+    tol = Tolerance.for_bounds(container.bounds)
+    answers, placed, _ = greedy([sq] * 4, [0.0], container, tol, True)
+    assert answers == [(0.0, 0.0), (0.0, 5.0), (5.0, 0.0), (5.0, 5.0)]
+
+
+def test_prefixes_are_reused():
+    container = rect(0, 0, 20, 10)
+    tol = Tolerance.for_bounds(container.bounds)
+    inc = IncrementalSolver(tol)
+    s = rect(0, 0, 2, 1)
+    placed = (rect(0, 0, 3, 3), rect(3, 0, 6, 2), rect(6, 0, 7, 5))
+    v = inc.bottom_left(s, s, 0.0, container, placed)
+    ext = inc.stats["extended"]
+    # a shorter prefix is cached, a longer one extends the cached one by one step
+    assert inc.bottom_left(s, s, 0.0, container, placed[:2]) is not None
+    assert inc.stats["extended"] == ext
+    inc.bottom_left(s, s, 0.0, container, placed + (rect(10, 0, 11, 1),))
+    assert inc.stats["extended"] == ext + 1
+    assert (v.x, v.y) == (0.0, 3.0)  # on top of the first box, exactly
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(shapes=st.lists(star_polygons(max_points=6, scale=1.5), min_size=3, max_size=7),
+       angle=st.floats(0, 2 * math.pi))
+def test_hypothesis_sequences(shapes, angle):
+    container = rect(0, 0, 12, 7)
+    tol = Tolerance.for_bounds(container.bounds)
+    a, _, _ = greedy(shapes, [angle], container, tol, False)
+    b, _, _ = greedy(shapes, [angle], container, tol, True)
+    assert a == b
