@@ -129,7 +129,7 @@ class SheetResult:
     problems: list[Problem] = field(default_factory=list)
     least_gap: float | None = None
     least_margin: float | None = None
-    pairs_tested: int = 0
+    pairs_tested: int = 0  # pairs that touch, overlap or lie closer than the spacing: examined one by one
 
 
 def _point(p) -> tuple[float, float] | None:
@@ -200,9 +200,10 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
     if n > 1:
         near, dist = tree.query_nearest(geoms, exclusive=True, return_distance=True, all_matches=False)
         res.least_gap = float(dist.min()) if len(dist) else None
-    if spacing > 0 and n > 1:
+    if spacing > tol and n > 1:
         limit = spacing - tol
         ij = _pairs(tree, geoms, "dwithin", limit)
+        res.pairs_tested = max(res.pairs_tested, int(ij.shape[1]))  # these include the touching ones
         if ij.shape[1]:
             i, j = ij
             dist = shapely.distance(geoms[i], geoms[j])
@@ -253,7 +254,7 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
         inside = np.array([k not in bad for k in range(n)], dtype=bool)
         if inside.any():
             res.least_margin = float(mdist[inside].min())
-        if margin > 0:
+        if margin > tol:
             limit = margin - tol
             for k in np.flatnonzero((mdist < limit) & inside):
                 pa, pb = shapely.shortest_line(geoms[k], sheet.edges).coords

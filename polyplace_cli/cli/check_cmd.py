@@ -44,7 +44,7 @@ def _print_report(report) -> None:
 
     console = Console(highlight=False)
     head = (f"{report.layout}: {report.parts} parts on {report.sheets} sheet(s), "
-            f"{report.pairs_tested} close pairs tested; tolerance {report.tolerance:.3g} {report.units}; "
+            f"{report.pairs_tested} pairs touching or within the spacing examined; tolerance {report.tolerance:.3g} {report.units}; "
             f"least gap {_fmt(report.least_gap)}, least margin {_fmt(report.least_margin)} "
             f"(spacing {report.spacing:g}, margin {report.margin:g})")
     console.print(head, soft_wrap=True)
