@@ -414,8 +414,15 @@ def _conservative(region: Region, tol: float, role: str) -> Polygon:
         return region.raw
     main = polys[0]
     if role == "parts":
-        # a band may bridge a hole into nothing or leave specks: the outline stays one piece
-        main = Polygon(main.exterior, [i for i in main.interiors if Polygon(i).area > 0])
+        # the union may leave specks between triangles: a hole stays only where the drawing has one
+        raw_holes = shapely.union_all([Polygon(i) for i in region.raw.interiors])
+        floor = 1e-9 * region.raw.area
+
+        def real(ring) -> bool:
+            h = Polygon(ring)
+            return h.area > floor and h.intersection(raw_holes).area >= 0.5 * h.area
+
+        main = Polygon(main.exterior, [i for i in main.interiors if real(i)])
     # a flattening vertex between two tangent segments is collinear with them: drop it
     slim = shapely.simplify(main, 1e-6 * tol, preserve_topology=True)
     return slim if isinstance(slim, Polygon) and not slim.is_empty else main

@@ -221,8 +221,43 @@ class _Subpath:
                                ratio=ratio, start_param=s0, end_param=s1, **self.attribs))
         self.pos = end
 
+    def snap_end(self) -> None:
+        """The subpath ends a rounding error away from its start: make it end there exactly."""
+        self.pos = self.start
+        if self.run:
+            self.run[-1][0], self.run[-1][1] = self.start[0], self.start[1]
+        elif self.specs and self.specs[-1].dxftype == "SPLINE":
+            last = self.specs[-1]
+            cps = list(last.control_points)
+            cps[-1] = (self.start[0], self.start[1], 0.0)
+            self.specs[-1] = type(last)(last.dxftype, last.attribs, last.points, tuple(cps), last.knots,
+                                        last.weights, last.fit_points, last.label)
+
+    def _merge_ellipses(self) -> None:
+        """Consecutive arcs of one ellipse (a transformed <circle> gives four) become one ELLIPSE."""
+        out = []
+        for s in self.specs:
+            if out and s.dxftype == "ELLIPSE" and out[-1].dxftype == "ELLIPSE":
+                a = out[-1]
+                same = (np.allclose(a.get("center"), s.get("center"), rtol=0, atol=1e-9 * (1 + abs(a.get("ratio"))))
+                        and np.allclose(a.get("major_axis"), s.get("major_axis"), rtol=1e-9, atol=1e-12)
+                        and abs(a.get("ratio") - s.get("ratio")) <= 1e-9)
+                if same and abs((a.get("end_param") - s.get("start_param") + math.pi) % _TAU - math.pi) < 1e-9:
+                    sweep = (a.get("end_param") - a.get("start_param")) % _TAU + (
+                        s.get("end_param") - s.get("start_param")) % _TAU
+                    start = a.get("start_param")
+                    end = start + sweep
+                    if abs(sweep - _TAU) < 1e-9:
+                        start, end = 0.0, _TAU
+                    out[-1] = a.with_attribs(start_param=start, end_param=end % _TAU if end < _TAU - 1e-12
+                                             or end > _TAU + 1e-12 else _TAU)
+                    continue
+            out.append(s)
+        self.specs = out
+
     def close(self) -> bool:
         """Finish; True when the subpath is closed."""
+        self._merge_ellipses()
         closed = self.start is not None and self.pos is not None and np.allclose(self.pos, self.start, rtol=0,
                                                                                atol=0)
         if self.only_arcs and self.arcs and not self.specs and closed:
@@ -300,6 +335,8 @@ def read_svg(path: str | Path, *, units: str | None = None, layer: str | None = 
             report.skip(tag, "not selected by --layer")
             report.layers_skipped.setdefault(group_layer or "(none)", "not selected by --layer")
             continue
+        if (el.values.get("visibility") or "") in ("hidden", "collapse"):
+            continue  # counted from the XML above
         if not _visible(el):
             report.skip(tag, "no fill, no stroke")
             continue
@@ -353,7 +390,9 @@ def _add_path(se, d: Drawing, el, F: _Frame, attribs: dict, label: str, colour: 
             sub = _Subpath(attribs, label)
             sub.move(F.p(seg.start))
         if isinstance(seg, se.Close):
-            if not np.allclose(sub.pos, sub.start, rtol=0, atol=0):
+            if float(np.hypot(*(sub.pos - sub.start))) <= 1e-9 * max(1.0, float(np.abs(sub.start).max())):
+                sub.snap_end()
+            else:
                 sub.line(sub.start)
             finish()
             continue
