@@ -295,3 +295,21 @@ def test_a_layout_written_by_io_checks_clean_and_a_moved_part_does_not(tmp_path,
     pl["matrix"][0][2] += 0.01
     rep = check_layout(data, base_dir=out)
     assert kinds(rep) == ["in_hole"] and rep.problems[0].sheet == 2
+
+
+SAMPLES = Path(__file__).resolve().parents[1] / "samples" / "parts"
+
+
+@pytest.mark.skipif(not (SAMPLES / "gasket.svg").exists(), reason="needs samples/parts (make_samples.py)")
+def test_svg_and_curved_parts_by_absolute_path(tmp_path):
+    """An SVG gasket with arcs and three circular holes, a washer, a plate drawn in inches."""
+    gasket, washer, plate = (str(SAMPLES / n) for n in ("gasket.svg", "washer.dxf", "plate_in.dxf"))
+    pls = [placement("gasket", gasket, 1, 0.0, 0.0), placement("gasket", gasket, 2, 0.0, 60.0),
+           placement("washer", washer, 1, 150.0, 30.0),
+           placement("plate_in", plate, 1, 0.0, 120.0, scale=25.4)]
+    path = save(tmp_path, layout([sheet("300x200", (0, 0, 300, 200), pls)]))
+    rep = check_layout(path)
+    assert rep.ok, rep.problems
+    pls[1]["y"] = pls[1]["matrix"][1][2] = 46.0  # 4 mm into copy 1 (the gasket spans y 5..55 in its file)
+    rep = check_layout(save(tmp_path, layout([sheet("300x200", (0, 0, 300, 200), pls)])))
+    assert kinds(rep) == ["overlap"] and rep.problems[0].measure > 3.0
