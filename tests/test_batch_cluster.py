@@ -183,6 +183,37 @@ def test_a_part_larger_than_every_sheet_is_invalid_input(jobs, tmp_path):
     assert not (tmp_path / "out" / "big").exists()
 
 
+def test_the_reported_evaluations_reproduce_a_time_limited_job(jobs, tmp_path):
+    parts = jobs[0].parent / "parts"
+    text = f"""
+[sheet]
+size = [300, 200]
+[[parts]]
+source = "{parts / 'bracket.dxf'}"
+quantity = 3
+[[parts]]
+source = "{parts / 'wedge.dxf'}"
+quantity = 2
+[options]
+"""
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    timed = tmp_path / "a" / "job.toml"
+    timed.write_text(text + "time_limit = 1\n")
+    first = run_batch([timed], tmp_path / "out-a", workers=1).results[0]
+    assert first.status is Status.OK and first.evaluations > 0
+    counted = tmp_path / "b" / "job.toml"
+    counted.write_text(text + f"evaluations = {first.evaluations}\n")
+    again = run_batch([counted], tmp_path / "out-b", workers=1).results[0]
+    assert again.evaluations == first.evaluations
+    a, b = tree(tmp_path / "out-a" / "job"), tree(tmp_path / "out-b" / "job")
+    assert a.keys() == b.keys()
+    assert {k: v for k, v in a.items() if k.endswith((".dxf", ".svg"))} == \
+        {k: v for k, v in b.items() if k.endswith((".dxf", ".svg"))}
+    la, lb = (json.loads(x["layout.json"]) for x in (a, b))
+    assert la["sheets"] == lb["sheets"] and la["unplaced"] == lb["unplaced"]
+
+
 def _kill_when_running(pids, delay: float, killed: list) -> threading.Thread:
     """Kill the first process in ``pids()`` after ``delay`` seconds of the job running."""
     def run():
