@@ -374,6 +374,11 @@ def run_batch(
         raise InputError("batch: give at least one job file")
     if workers is not None and workers < 1:
         raise InputError(f"--workers: expected a whole number ≥ 1, got {workers}")
+    if scheduler is not None:  # a wrong address or a missing extra fails before anything is written
+        from .distributed import check_address, require_dask
+
+        require_dask()
+        check_address(scheduler)
     tasks, invalid = make_tasks(jobs, out, send_inputs=scheduler is not None)
     tasks, refused = _refuse_unsafe_folders(tasks, out)
     invalid += refused

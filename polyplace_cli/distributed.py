@@ -21,7 +21,7 @@ from typing import Callable
 from .batch import JobResult, Status, Task, execute
 from .errors import InputError
 
-__all__ = ["run_on_cluster", "require_dask"]
+__all__ = ["run_on_cluster", "require_dask", "check_address"]
 
 #: seconds to wait for the scheduler to answer
 CONNECT_TIMEOUT = 10
@@ -45,6 +45,7 @@ def run_on_cluster(tasks: list[Task], address: str, finish: Callable[[JobResult]
     Returns the number of workers the cluster had when the batch began.
     """
     dd = require_dask()
+    check_address(address)
     try:
         client = dd.Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
     except (OSError, TimeoutError) as err:
@@ -73,6 +74,18 @@ def run_on_cluster(tasks: list[Task], address: str, finish: Callable[[JobResult]
         raise
     finally:
         client.close()
+
+
+def check_address(address: str) -> None:
+    """An InputError for an address Dask cannot parse (``tcp://HOST:PORT``, or ``HOST:PORT``)."""
+    from distributed.comm import parse_address, parse_host_port
+
+    try:
+        scheme, location = parse_address(address)
+        if scheme in ("tcp", "tls"):
+            parse_host_port(location)
+    except (ValueError, TypeError) as err:
+        raise InputError(f"--scheduler {address!r}: not a scheduler address like tcp://10.0.0.5:8786 ({err})") from None
 
 
 def _takes_n_workers(client) -> bool:

@@ -147,3 +147,23 @@ def test_results_never_replace_inputs_or_foreign_folders(tmp_path):
     assert "refusing to replace" in report.results[1].message
     assert (parts / "a.dxf").exists() and (tmp_path / "notes" / "todo.txt").read_text() == "mine"
     assert report.exit_code == 2
+
+
+@pytest.mark.parametrize("address", [
+    pytest.param("nonsense", id="no port"),
+    pytest.param("tcp://127.0.0.1:notaport", id="port not a number"),
+])
+def test_a_malformed_scheduler_address_is_an_input_error(address):
+    pytest.importorskip("dask.distributed")
+    from polyplace_cli.distributed import check_address
+
+    with pytest.raises(InputError, match="not a scheduler address"):
+        check_address(address)
+
+
+def test_well_formed_scheduler_addresses_pass():
+    pytest.importorskip("dask.distributed")
+    from polyplace_cli.distributed import check_address
+
+    for address in ("tcp://10.0.0.5:8786", "127.0.0.1:8786", "tls://host.example:8786"):
+        check_address(address)
