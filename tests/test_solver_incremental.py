@@ -25,6 +25,8 @@ def greedy(parts, angles, container, tol, incremental: bool, part_in_part=True):
         for a in angles:
             if incremental:
                 v = inc.bottom_left(s, s, a, container, tuple(placed))
+                if v is not None:
+                    _assert_contacts_hold(s, a, container, placed, part_in_part, v, tol)
             else:
                 v = FixedAngleSolver(ObstacleSet(container, tuple(placed), part_in_part), tol).bottom_left(s, a)
             answers.append(None if v is None else (round(v.x, 9), round(v.y, 9)))
@@ -33,6 +35,29 @@ def greedy(parts, angles, container, tol, incremental: bool, part_in_part=True):
         if best is not None:
             placed.append(s.placed(best[0], best[1].x, best[1].y))
     return answers, placed, inc
+
+
+def _assert_contacts_hold(part, angle, container, placed, part_in_part, v, tol):
+    """Both contacts of the vertex really touch: the vertex or edge lies on the other's edge."""
+    import shapely
+
+    from polyplace_cli.solver import ContactKind
+
+    rings = list(container.rings)
+    for p in placed:
+        rings.extend(p.rings if part_in_part else (p.outer,))
+    moved = part.placed(angle, v.x, v.y)
+    assert len(v.contacts) == 2
+    for c in v.contacts:
+        pr, orr = moved.rings[c.part_ring] if c.part_ring < len(moved.rings) else None, rings[c.obstacle_ring]
+        # Shape re-orients rings; compare against the rotated input ring order instead
+        pr = (part.rings[c.part_ring] @ np.array([[math.cos(angle), math.sin(angle)],
+                                                  [-math.sin(angle), math.cos(angle)]])) + (v.x, v.y)
+        if c.kind is ContactKind.VERTEX_EDGE:
+            pt, seg = pr[c.part_index], (orr[c.obstacle_index], orr[(c.obstacle_index + 1) % len(orr)])
+        else:
+            pt, seg = orr[c.obstacle_index], (pr[c.part_index], pr[(c.part_index + 1) % len(pr)])
+        assert shapely.LineString(seg).distance(shapely.Point(pt)) < 1e3 * tol.position, c
 
 
 @pytest.mark.parametrize("part_in_part", [True, False])

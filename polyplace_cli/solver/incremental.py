@@ -37,8 +37,6 @@ from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 
 __all__ = ["IncrementalSolver"]
 
-_KINDS = (ContactKind.VERTEX_EDGE, ContactKind.EDGE_VERTEX)
-
 
 def _edges_of(shape: Shape, eps: float, reverse: bool, rings: int, ring0: int) -> ObstacleEdges:
     parts = [(_ring_edges(r, eps, reverse), ring0 + i) for i, r in enumerate(shape.rings[:rings])]
@@ -53,13 +51,8 @@ def _edges_of(shape: Shape, eps: float, reverse: bool, rings: int, ring0: int) -
     return ObstacleEdges(s, e, p, ring, ix, si, ei)
 
 
-def _concat_edges(a: ObstacleEdges, b: ObstacleEdges) -> ObstacleEdges:
-    return ObstacleEdges(*(np.concatenate([getattr(a, f), getattr(b, f)]) for f in
-                           ("start", "end", "prev", "ring", "index", "start_index", "end_index")))
-
-
-def _concat_para(qs: list[Parallelograms], offsets: list[int]) -> Parallelograms:
-    return Parallelograms(np.concatenate([q.j for q in qs]), np.concatenate([q.k + o for q, o in zip(qs, offsets)]),
+def _concat_para(qs: list[Parallelograms]) -> Parallelograms:
+    return Parallelograms(np.concatenate([q.j for q in qs]), np.concatenate([q.k for q in qs]),
                           np.concatenate([q.a for q in qs]), np.concatenate([q.b for q in qs]),
                           np.concatenate([q.lo for q in qs]), np.concatenate([q.hi for q in qs]))
 
@@ -72,6 +65,7 @@ class _Obstacle:
     para: Parallelograms  # forbidden parallelograms of (part edge, this obstacle's edge)
     lo: np.ndarray  # bounding box of the translations where the part meets it
     hi: np.ndarray
+    goff: int = 0  # global number of this obstacle's first edge
 
 
 @dataclass(eq=False)
@@ -83,9 +77,12 @@ class _State:
     obstacles: list[_Obstacle]
     p0: np.ndarray  # (N, 2) piece ends
     p1: np.ndarray
-    lab: np.ndarray  # (N, 5) the piece's own contact: kind, part ring, part index, obstacle ring, index
-    lab0: np.ndarray  # (N, 5) the other contact at p0
-    lab1: np.ndarray  # (N, 5) the other contact at p1
+    # contacts as (q, j, g): q = 0 part vertex j on edge g, 1 part vertex next(j) on edge g,
+    # 2 the start vertex of edge g on part edge j, 3 its end vertex on part edge j (as the
+    # sides of a parallelogram); g a global edge number (state.obstacles in order)
+    lab: np.ndarray  # (N, 3) the piece's own contact
+    lab0: np.ndarray  # (N, 3) the other contact at p0
+    lab1: np.ndarray  # (N, 3) the other contact at p1
     bad0: np.ndarray  # (N,) p0 known infeasible (forever: feasibility only shrinks)
     bad1: np.ndarray
 
@@ -122,13 +119,14 @@ class IncrementalSolver:
         slack = 2 * self.tol.position
         return container.outer.min(axis=0) - plo - slack, container.outer.max(axis=0) - phi + slack
 
-    def _obstacle(self, P: PartEdges, shape: Shape, reverse: bool, ring0: int) -> _Obstacle:
+    def _obstacle(self, P: PartEdges, shape: Shape, reverse: bool, ring0: int, goff: int) -> _Obstacle:
         rings = len(shape.rings) if (not reverse or self.part_in_part) else 1
         E = _edges_of(shape, self.tol.position, reverse, rings, ring0)
         Q = parallelograms(P, E, self.tol.position)
+        Q = Parallelograms(Q.j, Q.k + goff, Q.a, Q.b, Q.lo, Q.hi)  # k: global edge numbers
         b = np.asarray(shape.bounds)
         plo, phi = P.start.min(axis=0), P.start.max(axis=0)
-        return _Obstacle(E, Q, b[:2] - phi, b[2:] - plo)
+        return _Obstacle(E, Q, b[:2] - phi, b[2:] - plo, goff)
 
     def _state(self, key, part: Shape, angle: float, container: Shape, placed: tuple[Shape, ...]) -> _State:
         ids = tuple(id(p) for p in placed)
@@ -163,20 +161,20 @@ class IncrementalSolver:
             self._states.popitem(last=False)
 
     def _start(self, P: PartEdges, container: Shape) -> _State:
-        ob = self._obstacle(P, container, False, 0)
-        C = contact_segments(P, ob.edges)
+        ob = self._obstacle(P, container, False, 0, 0)
         state = _State((), len(container.rings), [ob], *self._empty())
-        return self._add_pieces(P, container, state, C, ob.edges, ob.para, [ob])
+        return self._add_pieces(P, container, state, ob, [ob])
 
     @staticmethod
     def _empty():
         z2 = np.zeros((0, 2))
-        z5 = np.zeros((0, 5), dtype=np.int64)
+        z5 = np.zeros((0, 3), dtype=np.int64)
         zb = np.zeros(0, dtype=bool)
         return z2, z2, z5, z5, z5, zb, zb
 
     def _extend(self, P: PartEdges, container: Shape, state: _State, shape: Shape) -> _State:
-        ob = self._obstacle(P, shape, True, state.rings)
+        last = state.obstacles[-1]
+        ob = self._obstacle(P, shape, True, state.rings, last.goff + last.edges.count)
         rings = state.rings + (len(shape.rings) if self.part_in_part else 1)
         # 1. the old contact regions near the new obstacle, clipped by its parallelograms
         lo = np.minimum(state.p0, state.p1)
@@ -193,8 +191,8 @@ class IncrementalSolver:
             d = state.p1[src] - state.p0[src]
             n0 = state.p0[src] + F.x0[:, None] * d
             n1 = state.p0[src] + F.x1[:, None] * d
-            l0 = np.where((F.end0 < 0)[:, None], state.lab0[src], self._labels_of(P, ob, F, F.end0))
-            l1 = np.where((F.end1 < 0)[:, None], state.lab1[src], self._labels_of(P, ob, F, F.end1))
+            l0 = np.where((F.end0 < 0)[:, None], state.lab0[src], _clip_labels(ob.para, F, F.end0))
+            l1 = np.where((F.end1 < 0)[:, None], state.lab1[src], _clip_labels(ob.para, F, F.end1))
             b0 = np.where(F.end0 < 0, state.bad0[src], False)
             b1 = np.where(F.end1 < 0, state.bad1[src], False)
             parts.append((n0, n1, state.lab[src], l0, l1, b0, b1))
@@ -204,35 +202,34 @@ class IncrementalSolver:
         merged = _State(state.placed + (shape,), rings, state.obstacles + [ob],
                         *(np.concatenate([p[i] for p in parts]) for i in range(7)))
         # 2. the new obstacle's own contacts, clipped by every parallelogram near them
-        C = contact_segments(P, ob.edges)
         los = np.array([o.lo for o in merged.obstacles])
         his = np.array([o.hi for o in merged.obstacles])
         meet = np.all(his >= ob.lo, axis=1) & np.all(los <= ob.hi, axis=1)
         nearby = [merged.obstacles[i] for i in np.nonzero(meet)[0]]
-        return self._add_pieces(P, container, merged, C, ob.edges, None, nearby)
+        return self._add_pieces(P, container, merged, ob, nearby)
 
-    def _add_pieces(self, P, container, state: _State, C: ContactSegments, E: ObstacleEdges, Q, nearby) -> _State:
+    def _add_pieces(self, P, container, state: _State, ob: _Obstacle, nearby) -> _State:
+        """The contact regions of ``ob``'s own contacts, clipped by the parallelograms of ``nearby``."""
+        C = contact_segments(P, ob.edges)
         wlo, whi = self._window(P, container)
         ok = np.all(np.maximum(C.a, C.b) >= wlo, axis=1) & np.all(np.minimum(C.a, C.b) <= whi, axis=1)
         C = C.take(ok)
         if C.count == 0:
             return state
-        # all parallelograms of the nearby obstacles, their edges in one numbering
-        edges = nearby[0].edges
-        offsets = [0]
-        for o in nearby[1:]:
-            offsets.append(len(edges.start))
-            edges = _concat_edges(edges, o.edges)
-        Qall = _concat_para([o.para for o in nearby], offsets)
-        # the contacts' obstacle edges are numbered in E; find them in `edges`
-        own = next(i for i, o in enumerate(nearby) if o.edges is E)
-        C = ContactSegments(C.a, C.b, C.kind, C.pj, C.ek + offsets[own])
+        Qall = _concat_para([o.para for o in nearby])
         F = free_intervals(C, Qall, self.tol.position)
-        a = C.a[F.contact]
-        d = C.b[F.contact] - a
-        lab = self._own_labels(P, edges, C, F.contact)
-        l0 = self._end_labels(P, edges, C, Qall, F, F.end0, True)
-        l1 = self._end_labels(P, edges, C, Qall, F, F.end1, False)
+        c = F.contact
+        a = C.a[c]
+        d = C.b[c] - a
+        g = C.ek[c] + ob.goff
+        j = C.pj[c]
+        ve = C.kind[c] == 0
+        lab = np.column_stack([np.where(ve, 0, 2), j, g])
+        # a free interval ending at its contact segment's end: vertex on vertex
+        seg0 = np.column_stack([np.where(ve, 2, 0), j, g])
+        seg1 = np.column_stack([np.where(ve, 3, 1), j, g])
+        l0 = np.where((F.end0 < 0)[:, None], seg0, _clip_labels(Qall, F, F.end0))
+        l1 = np.where((F.end1 < 0)[:, None], seg1, _clip_labels(Qall, F, F.end1))
         n = F.count
         return _State(state.placed, state.rings, state.obstacles,
                       np.concatenate([state.p0, a + F.x0[:, None] * d]),
@@ -242,58 +239,18 @@ class IncrementalSolver:
                       np.concatenate([state.bad0, np.zeros(n, dtype=bool)]),
                       np.concatenate([state.bad1, np.zeros(n, dtype=bool)]))
 
-    # -- labels (Contact fields as int rows) ------------------------------------------
-    @staticmethod
-    def _own_labels(P: PartEdges, E: ObstacleEdges, C: ContactSegments, c: np.ndarray) -> np.ndarray:
-        j, k, kind = C.pj[c], C.ek[c], C.kind[c]
-        oidx = np.where(kind == 0, E.index[k], E.start_index[k])
-        return np.column_stack([kind, P.ring[j], P.index[j], E.ring[k], oidx])
-
-    @staticmethod
-    def _end_labels(P, E, C, Q, F, code, at_start: bool) -> np.ndarray:
-        out = np.zeros((len(code), 5), dtype=np.int64)
-        pnext = next_in_ring(P.ring)
-        seg = code < 0
-        c = F.contact
-        # the contact segment's own end: vertex on vertex
-        j, k, kind = C.pj[c], C.ek[c], C.kind[c]
-        ve = kind == 0
-        v_ev = E.start_index[k] if at_start else E.end_index[k]
-        jj = j if at_start else pnext[j]
-        seg_rows = np.where(ve[:, None],
-                            np.column_stack([np.ones_like(kind), P.ring[j], P.index[j], E.ring[k], v_ev]),
-                            np.column_stack([np.zeros_like(kind), P.ring[jj], P.index[jj], E.ring[k], E.index[k]]))
-        out[seg] = seg_rows[seg]
-        if (~seg).any():
-            row, q = np.divmod(code[~seg], 4)
-            pair = F.pair_parallelogram[row]
-            j2, k2 = Q.j[pair], Q.k[pair]
-            jn = pnext[j2]
-            rows = np.empty((len(pair), 5), dtype=np.int64)
-            for qq, (kd, jx) in enumerate(((0, j2), (0, jn), (1, j2), (1, j2))):
-                m = q == qq
-                if not m.any():
-                    continue
-                if kd == 0:
-                    rows[m] = np.column_stack([np.zeros(m.sum(), dtype=int), P.ring[jx[m]], P.index[jx[m]],
-                                               E.ring[k2[m]], E.index[k2[m]]])
-                else:
-                    vv = E.start_index[k2[m]] if qq == 2 else E.end_index[k2[m]]
-                    rows[m] = np.column_stack([np.ones(m.sum(), dtype=int), P.ring[jx[m]], P.index[jx[m]],
-                                               E.ring[k2[m]], vv])
-            out[~seg] = rows
-        return out
-
-    def _labels_of(self, P: PartEdges, ob: _Obstacle, F, code) -> np.ndarray:
-        """Labels of clip ends made by the new obstacle's parallelograms (rows with code >= 0)."""
-        out = np.zeros((len(code), 5), dtype=np.int64)
-        m = code >= 0
-        if m.any():
-            n = int(m.sum())
-            dummy = ContactSegments(np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(1, dtype=int),
-                                    np.zeros(1, dtype=int), np.zeros(1, dtype=int))
-            out[m] = self._end_labels(P, ob.edges, dummy, ob.para, _Remap(n, F.pair_parallelogram), code[m], True)
-        return out
+    def _decode(self, P: PartEdges, state: _State, row) -> Contact:
+        """A (q, j, g) label as a Contact in ObstacleSet.rings numbering."""
+        q, j, g = (int(v) for v in row)
+        goffs = [o.goff for o in state.obstacles]
+        ob = state.obstacles[int(np.searchsorted(goffs, g, side="right")) - 1]
+        E, k = ob.edges, g - ob.goff
+        if q == 1:
+            j = int(next_in_ring(P.ring)[j])
+        if q in (0, 1):
+            return Contact(ContactKind.VERTEX_EDGE, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(E.index[k]))
+        vertex = E.start_index[k] if q == 2 else E.end_index[k]
+        return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(vertex))
 
     # -- the query ---------------------------------------------------------------
     def allowed(self, container: Shape, placed: tuple[Shape, ...]) -> AllowedRegion:
@@ -340,18 +297,22 @@ class IncrementalSolver:
         if best is None:
             return None
         f = best % n
-        c1, c2 = _contact(state.lab[f]), _contact(state.lab0[f] if best < n else state.lab1[f])
+        c1 = self._decode(P, state, state.lab[f])
+        c2 = self._decode(P, state, state.lab0[f] if best < n else state.lab1[f])
         x, y = _exact_double_contact(part, angle, container, placed, self.part_in_part, c1, c2,
                                      ends[best], 16 * tol)
         return FreeVertex(x, y, (c1, c2), angle)
 
 
-class _Remap:
-    """Just enough of a FreeIntervals to label clip ends (contact 0 of a one-row dummy)."""
-
-    def __init__(self, n: int, pair_parallelogram: np.ndarray):
-        self.contact = np.zeros(n, dtype=int)
-        self.pair_parallelogram = pair_parallelogram
+def _clip_labels(Q: Parallelograms, F, code: np.ndarray) -> np.ndarray:
+    """(q, j, g) of the parallelogram sides that end free intervals (rows with code >= 0)."""
+    out = np.zeros((len(code), 3), dtype=np.int64)
+    m = code >= 0
+    if m.any():
+        row, q = np.divmod(code[m], 4)
+        pair = F.pair_parallelogram[row]
+        out[m] = np.column_stack([q, Q.j[pair], Q.k[pair]])
+    return out
 
 
 def _contact_line(part_rings, obstacle_rings, c: Contact):
@@ -393,7 +354,3 @@ def _exact_double_contact(part, angle, container, placed, part_in_part, c1, c2, 
     if np.hypot(*(u - approx)) > reach:
         return float(approx[0]), float(approx[1])
     return float(u[0]), float(u[1])
-
-
-def _contact(row) -> Contact:
-    return Contact(_KINDS[int(row[0])], int(row[1]), int(row[2]), int(row[3]), int(row[4]))
