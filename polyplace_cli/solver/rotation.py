@@ -234,11 +234,28 @@ def _adjacency(faces: list[Face], builder: ContactBuilder, cds: dict, tol: Toler
     return out
 
 
-def _decide_feasibility(faces: list[Face], adjacency, allowed: AllowedRegion, part: Shape, strict: bool) -> int:
-    """One feasibility test per connected piece; returns the number of tests made."""
+def _is_small(face: Face, tol: Tolerance) -> bool:
+    """A face at the scale of the tolerance (an exact fit fattened by it): its own feasibility test."""
+    if face.theta_hi - face.theta_lo < 1e-6:
+        return True
+    th = 0.5 * (face.theta_lo + face.theta_hi)
+    p0, p1 = face.segment(th)
+    return math.hypot(*(p1 - p0)) < 1e3 * tol.position
+
+
+def _decide_feasibility(faces: list[Face], adjacency, allowed: AllowedRegion, part: Shape, tol: Tolerance,
+                        strict: bool) -> int:
+    """One feasibility test per connected piece; returns the number of tests made.
+
+    Faces at the tolerance's scale are tested one by one and join no piece:
+    whether a placement a tolerance away from an exact fit is feasible is a
+    matter of the tolerance, not of the piece it touches.
+    """
+    small = [_is_small(f, tol) for f in faces]
     uf = _UnionFind(len(faces))
     for i, j, _ in adjacency:
-        uf.union(i, j)
+        if not small[i] and not small[j]:
+            uf.union(i, j)
     verdict: dict[int, bool] = {}
     tests = 0
     for i, f in enumerate(faces):
@@ -277,6 +294,9 @@ def rotational_free_space(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
         faces.extend(fs)
         raw_vertices.extend(vs)
     t1 = time.perf_counter()
+    if hi - lo >= 2 * math.pi - tol.angle:
+        # faces of arcs across the origin run past hi; their vertices are reported in [lo, lo + 2π)
+        raw_vertices = [(lo + (t - lo) % (2 * math.pi), x, y, cs) for t, x, y, cs in raw_vertices]
     for i, f in enumerate(faces):
         f.index = i
     cds = {cd.contact: cd for cd in contacts}
@@ -286,7 +306,7 @@ def rotational_free_space(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
         faces[j].neighbours.append(i)
     rfs = RotationalFreeSpace(part, obstacles, tol, (lo, hi), faces, [], adjacency, stats)
     t2 = time.perf_counter()
-    stats["feasibility_tests"] = _decide_feasibility(faces, adjacency, rfs.allowed, part, _strict())
+    stats["feasibility_tests"] = _decide_feasibility(faces, adjacency, rfs.allowed, part, tol, _strict())
     vertices = []
     for theta, x, y, cs in _dedupe_vertices(raw_vertices, tol):
         if rfs.allowed.contains(part, theta, np.array([[x, y]]))[0]:

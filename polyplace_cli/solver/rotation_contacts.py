@@ -119,7 +119,12 @@ class ContactData:
         return np.stack([x, y], axis=-1)
 
     def arcs(self, lo: float, hi: float, atol: float) -> list[tuple[float, float]]:
-        """The angle intervals within ``[lo, hi]`` where the contact passes the direction test."""
+        """The angle intervals within ``[lo, hi]`` where the contact passes the direction test.
+
+        Over a full turn the arc is returned whole, starting in ``[lo, lo + 2π)``
+        and possibly ending past ``hi``: angles are periodic, and cutting an arc
+        at an arbitrary origin would only split its faces.
+        """
         if not self.convex:
             return []
         phi = [math.atan2(self.valid[i, 1], self.valid[i, 0]) for i in range(2)]
@@ -131,6 +136,9 @@ class ContactData:
         if length < -atol:
             return []
         length = max(length, 0.0)
+        if hi - lo >= TWO_PI - atol:
+            start = lo + (start - lo) % TWO_PI
+            return [(start, start + length)]
         out = []
         k0 = math.floor((lo - start) / TWO_PI) - 1
         for k in range(k0, k0 + 4):

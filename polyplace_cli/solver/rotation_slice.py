@@ -56,9 +56,9 @@ def assemble_slice(theta: float, faces: list[Face], part: Shape, allowed: Allowe
     out = FreeSpaceSlice(angle=theta)
     ptol = tol.position
     live = [f for f in faces if f.feasible and f.contains_angle(theta, tol.angle)]
-    if not live:
+    if not any(f.contains_angle(theta, tol.angle) for f in faces):
         return out
-    ends = np.array([np.concatenate(f.segment(theta)) for f in live])
+    ends = np.array([np.concatenate(f.segment(theta)) for f in live]).reshape(-1, 4)
     p0, p1 = ends[:, :2], ends[:, 2:]
     welded = _weld(np.concatenate([p0, p1]), 8 * ptol)
     p0, p1 = welded[: len(live)], welded[len(live):]
@@ -88,28 +88,39 @@ def assemble_slice(theta: float, faces: list[Face], part: Shape, allowed: Allowe
     if covered is not None:
         shapely.prepare(covered)
 
-    # 1-D: noded pieces of the face segments off every region, feasible at their middle
+    # 1-D: face segments off every region, split where a parallelogram side is met, feasible runs kept
     pieces = []
-    for line in noded_parts:
-        c = np.asarray(line.coords)
-        for a, b in zip(c[:-1], c[1:]):
-            if np.hypot(*(b - a)) <= POINT_TOLERANCES * ptol:
-                continue
-            m = 0.5 * (a + b)
-            if covered is not None and shapely.contains_xy(covered, m[0], m[1]):
-                continue
-            pieces.append((a, b))
-    if pieces:
-        mids = np.array([0.5 * (a + b) for a, b in pieces])
+    for f in faces:
+        if not f.contains_angle(theta, tol.angle):
+            continue
+        a, b = f.segment(theta)
+        if np.hypot(*(b - a)) <= POINT_TOLERANCES * ptol:
+            continue
+        m = 0.5 * (a + b)
+        if covered is not None and shapely.contains_xy(covered, m[0], m[1]):
+            continue
+        lo = float(np.clip(f.low.value(theta), 0.0, 1.0))
+        hi = float(np.clip(f.up.value(theta), 0.0, 1.0))
+        xs = np.unique(np.concatenate([[lo], f.breakpoints(theta), [hi]]))
+        mids = f.position(theta, 0.5 * (xs[:-1] + xs[1:]))
         ok = allowed.contains(part, theta, mids)
-        good = [pc for pc, g in zip(pieces, ok) if g]
-        if good:
-            merged = shapely.line_merge(shapely.union_all(shapely.linestrings(np.array(good))))
-            for line in shapely.get_parts(merged):
-                c = np.asarray(shapely.simplify(line, ptol).coords)
-                for a, b in zip(c[:-1], c[1:]):
-                    if np.hypot(*(b - a)) > POINT_TOLERANCES * ptol:
-                        out.segments.append(FreeSegment((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
+        start = None
+        for i, good in enumerate(ok):
+            if good and start is None:
+                start = xs[i]
+            if not good and start is not None:
+                pieces.append((f.position(theta, start), f.position(theta, xs[i])))
+                start = None
+        if start is not None:
+            pieces.append((f.position(theta, start), f.position(theta, xs[-1])))
+    pieces = [(a, b) for a, b in pieces if np.hypot(*(b - a)) > POINT_TOLERANCES * ptol]
+    if pieces:
+        merged = shapely.line_merge(shapely.union_all(shapely.linestrings(np.array(pieces))))
+        for line in shapely.get_parts(merged):
+            c = np.asarray(shapely.simplify(line, ptol).coords)
+            for a, b in zip(c[:-1], c[1:]):
+                if np.hypot(*(b - a)) > POINT_TOLERANCES * ptol:
+                    out.segments.append(FreeSegment((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))))
     seg_geom = None
     if out.segments:
         seg_geom = shapely.buffer(shapely.multilinestrings([np.array([s.start, s.end]) for s in out.segments]), 4 * ptol)
@@ -117,9 +128,23 @@ def assemble_slice(theta: float, faces: list[Face], part: Shape, allowed: Allowe
 
     # vertices: segment ends (double contacts) on a feasible piece; 0-D: isolated feasible points
     seen: list[tuple[np.ndarray, set]] = []
-    cand = np.concatenate([p0, p1])
-    owners = list(range(len(live))) * 2
-    which_end = [0] * len(live) + [1] * len(live)
+    # every face end at θ is a double contact; those of infeasible faces may still be exact fits
+    # (with collinear edges a free placement can be feasible at one end of a face only)
+    near = [f for f in faces if f.contains_angle(theta, tol.angle)]
+    ends_all = np.array([np.concatenate(f.segment(theta)) for f in near])
+    q0, q1 = ends_all[:, :2], ends_all[:, 2:]
+    snap = np.concatenate([p0, p1])
+    cand = np.concatenate([q0, q1])
+    # the welded ends of the feasible faces stand for their unwelded originals
+    index_live = {id(f): i for i, f in enumerate(live)}
+    for k, f in enumerate(near):
+        i = index_live.get(id(f))
+        if i is not None:
+            cand[k] = snap[i]
+            cand[len(near) + k] = snap[len(live) + i]
+    owners = list(range(len(near))) * 2
+    which_end = [0] * len(near) + [1] * len(near)
+    live = near
     on = np.zeros(len(cand), dtype=bool)
     if covered is not None:
         on |= shapely.contains_xy(covered, cand[:, 0], cand[:, 1])

@@ -39,7 +39,8 @@ __all__ = ["ContactSweep", "ZERO", "ONE"]
 
 ZERO = -1
 ONE = -2
-_A_ZERO = 1e-14  # |α| below this (relative) is α = 0: the constraint does not depend on ξ
+_A_ZERO = 1e-14
+_SLIVER = 64.0  # a free interval shorter than this many position tolerances may be a tolerance artefact  # |α| below this (relative) is α = 0: the constraint does not depend on ξ
 
 
 class ContactSweep:
@@ -225,24 +226,36 @@ class ContactSweep:
         for r in np.flatnonzero(cm[:, -1] < 1.0).tolist():
             out[r].append((int(hold_key[r, -1]), ONE, float(cm[r, -1]), 1.0))
         if check_labels:
+            e, f = self.cd.e, self.cd.f
+            c, s_ = np.cos(thetas), np.sin(thetas)
+            seg = np.hypot(e[0] + c * f[0] - s_ * f[1], e[1] + s_ * f[0] + c * f[1])
             for t in range(T):
+                short = _SLIVER * self.tol.position / max(float(seg[t]), 1e-300)
                 th = float(thetas[t])
-                out[t] = [iv for iv in out[t] if self._labels_valid(iv[0], th) and self._labels_valid(iv[1], th)]
+                out[t] = [iv for iv in out[t] if iv[3] - iv[2] > short or not self._sliver(iv[0], iv[1], th)]
         return out
 
-    def _labels_valid(self, key: int, theta: float) -> bool:
-        """A free interval is bounded by double contacts with contacts that pass the direction test.
+    def _sliver(self, k1: int, k2: int, theta: float) -> bool:
+        """Is a short free interval a tolerance artefact rather than an exact fit?
 
-        A bound labelled by a contact failing it is a tolerance artefact: two
-        parallelograms sharing a side (the part edge through an obstacle vertex,
-        an obstacle edge through a part vertex) each shrunk by the tolerance
-        leave a sliver between them that is not free space.
+        Two parallelograms sharing a side (a part edge through an obstacle
+        vertex, an obstacle edge through a part vertex: the part crosses the
+        obstacle there) are each shrunk by the tolerance, which leaves a sliver
+        between them. It is bounded by one contact on both sides, or by a
+        contact failing the direction test; a real exact fit is bounded by two
+        different contacts that both pass it.
         """
-        if key < 0:
-            return True
-        p, q = divmod(key // 2, 4)
-        j, k = self.pairs[p]
-        return self.builder.label_valid(int(j), int(k), int(q), theta)
+        labels = []
+        for key in (k1, k2):
+            if key < 0:
+                labels.append(None)
+                continue
+            p, q = divmod(key // 2, 4)
+            j, k = self.pairs[p]
+            if not self.builder.label_valid(int(j), int(k), int(q), theta):
+                return True
+            labels.append(self.builder.label(int(j), int(k), int(q)))
+        return labels[0] is not None and labels[0] == labels[1]
 
     # -- the sweep ---------------------------------------------------------------
     def _crossing_roots(self, codes: np.ndarray) -> np.ndarray:
@@ -456,7 +469,8 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
         c, s = math.cos(th), math.sin(th)
         return math.hypot(cd.e[0] + c * cd.f[0] - s * cd.f[1], cd.e[1] + s * cd.f[0] + c * cd.f[1])
 
-    out_faces = [Face(cd.contact, lo, hi, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f)
+    sides = (sweep.P, sweep.Q)
+    out_faces = [Face(cd.contact, lo, hi, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f, sides=sides)
                  for lo, hi, (lk, uk) in records]
     vertices = []
     at_boundary = [canonical(iv) for iv in sweep.free_intervals(np.array([b[0] for b in boundaries]))] if boundaries else []
@@ -493,7 +507,8 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
             cover.append((lv - xtol, uv + xtol))
         for lk, uk, lv, uv in free_here:
             if not any(c0 <= lv and uv <= c1 for c0, c1 in cover):
-                out_faces.append(Face(cd.contact, theta, theta, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f))
+                out_faces.append(Face(cd.contact, theta, theta, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f,
+                                      sides=sides))
                 if uv - lv <= xtol:
                     xi = float(np.clip(np.mean(sweep.curve_values(np.array([lk, uk]), theta, exact=True)), 0.0, 1.0))
                     x, y = cd.position(theta, xi)

@@ -70,6 +70,26 @@ class Face:
     feasible: bool = True
     index: int = -1
     neighbours: list[int] = field(default_factory=list)
+    #: the exact sides of the contact's constraints, ``(P, Q)`` each (K, 4, 3): ξ = −P/Q where a side is met
+    sides: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+
+    def breakpoints(self, theta: float) -> np.ndarray:
+        """Every ξ in (low, up) at θ where a side of some parallelogram of the contact is met.
+
+        Between two of them nothing about the placed part's relation to nearby
+        edges changes; with collinear edges feasibility can change at them
+        even though no edge is crossed properly.
+        """
+        if self.sides is None:
+            return np.zeros(0)
+        P, Q = self.sides
+        cs1 = np.array([math.cos(theta), math.sin(theta), 1.0])
+        pv, qv = P @ cs1, Q @ cs1
+        nz = np.abs(qv) > 1e-300
+        xi = -pv[nz] / qv[nz]
+        lo = float(np.clip(self.low.value(theta), 0.0, 1.0))
+        hi = float(np.clip(self.up.value(theta), 0.0, 1.0))
+        return np.unique(xi[(xi > lo) & (xi < hi)])
 
     @property
     def is_degenerate(self) -> bool:
@@ -93,7 +113,11 @@ class Face:
         return self.position(theta, lo), self.position(theta, hi)
 
     def contains_angle(self, theta: float, atol: float) -> bool:
-        return self.theta_lo - atol <= theta <= self.theta_hi + atol
+        """Is ``theta`` (taken modulo 2π: the same placements) in the face's angle range?"""
+        for t in (theta, theta - 2 * math.pi, theta + 2 * math.pi):
+            if self.theta_lo - atol <= t <= self.theta_hi + atol:
+                return True
+        return False
 
     def to_json(self) -> dict:
         return {

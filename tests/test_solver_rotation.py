@@ -1,0 +1,294 @@
+"""The rotation solver: slices equal the fixed-angle solver, triple contacts hold, named degenerate cases."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from polyplace_cli.geometry import Shape, Tolerance, rotation_matrix
+from polyplace_cli.solver import ContactKind, ObstacleSet, bottom_left, free_space
+from polyplace_cli.solver.rotation import bottom_left_rotating, rotational_free_space
+
+from shapes import rect, star, star_polygons
+
+RNG_SEED = 0
+
+
+# -- oracles ------------------------------------------------------------------------
+def tol_for(obs: ObstacleSet) -> Tolerance:
+    return Tolerance.for_bounds(obs.container.bounds)
+
+
+def region_union(fs):
+    return shapely.union_all([shapely.Polygon(r.shell, list(r.holes)) for r in fs.regions]) if fs.regions \
+        else shapely.Polygon()
+
+
+def allowed_region(obs: ObstacleSet):
+    region = obs.container.to_shapely()
+    for p in obs.placed:
+        region = region.difference(p.to_shapely() if obs.part_in_part else shapely.Polygon(p.outer))
+    return region
+
+
+def assert_slice_equals_fixed(rfs, part, obs, theta, tol):
+    """The cross-section at θ is the fixed-angle free space at θ: regions, segments, points."""
+    mine = rfs.slice(theta)
+    ref = free_space(part, obs, theta, tol)
+    a, b = region_union(mine), region_union(ref)
+    scale = obs.container.to_shapely().area
+    assert a.symmetric_difference(b).area <= 1e-9 * scale, (theta, a.area, b.area)
+    assert len(mine.regions) == len(ref.regions), theta
+    seg = lambda fs: shapely.union_all([shapely.LineString([s.start, s.end]) for s in fs.segments])  # noqa: E731
+    if ref.segments or mine.segments:
+        sa, sb = seg(mine), seg(ref)
+        assert sa.hausdorff_distance(sb) <= 1e-6, theta
+        assert abs(sa.length - sb.length) <= 1e-6, theta
+    pts = lambda fs: sorted((round(p.x, 6), round(p.y, 6)) for p in fs.points)  # noqa: E731
+    assert len(mine.points) == len(ref.points), (theta, pts(mine), pts(ref))
+    for p in ref.points:
+        assert min(math.hypot(p.x - q.x, p.y - q.y) for q in mine.points) <= 1e-6
+    # the double contacts at θ: every vertex of the fixed answer is a vertex of the slice
+    for v in ref.vertices:
+        assert min((math.hypot(v.x - w.x, v.y - w.y) for w in mine.vertices), default=1.0) <= 1e-6, (theta, v)
+    return mine, ref
+
+
+def assert_contact_holds(part, obs, c, theta, x, y, tol, slack=1e3):
+    R = rotation_matrix(theta)
+    rings = obs.rings
+    pr = part.rings[c.part_ring] @ R.T + np.array([x, y])
+    orr = rings[c.obstacle_ring]
+    if c.kind is ContactKind.VERTEX_EDGE:
+        p = pr[c.part_index]
+        a, b = orr[c.obstacle_index], orr[(c.obstacle_index + 1) % len(orr)]
+    else:
+        p = orr[c.obstacle_index]
+        a, b = pr[c.part_index], pr[(c.part_index + 1) % len(pr)]
+    d = shapely.LineString([a, b]).distance(shapely.Point(p))
+    assert d <= slack * tol.position, (c, d)
+
+
+def assert_triple_contacts_hold(rfs, part, obs, tol):
+    region = allowed_region(obs)
+    for v in rfs.vertices:
+        poly = part.placed(v.angle, v.x, v.y).to_shapely()
+        assert poly.difference(region).area <= 1e-6 * poly.length, v
+        assert len(v.contacts) >= 3, v
+        for c in v.contacts:
+            assert_contact_holds(part, obs, c, v.angle, v.x, v.y, tol)
+
+
+# -- random cases -------------------------------------------------------------------
+@st.composite
+def scenes(draw):
+    part = draw(star_polygons(max_points=5, scale=1.0))
+    w = draw(st.floats(3.0, 5.0))
+    h = draw(st.floats(2.5, 4.0))
+    n = draw(st.integers(0, 3))
+    placed = []
+    for i in range(n):
+        cx = draw(st.floats(0.8, w - 0.8))
+        cy = draw(st.floats(0.8, h - 0.8))
+        k = draw(st.integers(3, 4))
+        r = draw(st.floats(0.25, 0.6))
+        ph = draw(st.floats(0, 2 * math.pi))
+        pts = np.array([(cx + r * math.cos(ph + 2 * math.pi * j / k), cy + r * math.sin(ph + 2 * math.pi * j / k))
+                        for j in range(k)])
+        poly = Shape(np.round(pts, 3))
+        if all(not poly.to_shapely().intersects(q.to_shapely()) for q in placed):
+            placed.append(poly)
+    return part, ObstacleSet(rect(0, 0, round(w, 3), round(h, 3)), tuple(placed))
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+@given(scenes(), st.lists(st.floats(0, 2 * math.pi), min_size=3, max_size=3))
+def test_slices_at_random_angles_equal_the_fixed_angle_solver(scene, angles):
+    part, obs = scene
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    for theta in angles:
+        assert_slice_equals_fixed(rfs, part, obs, theta, tol)
+    assert_triple_contacts_hold(rfs, part, obs, tol)
+
+
+def test_slices_agree_with_shapely_sampling():
+    """An oracle that knows nothing of contacts: shapely containment of the placed part."""
+    part = star(3, 0.35, 0.8)
+    obs = ObstacleSet(rect(0, 0, 4, 3), (star(4, 0.2, 0.5, 0.3, 2.2, 1.4),))
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    region = allowed_region(obs)
+    rng = np.random.default_rng(RNG_SEED)
+    decided = 0
+    for theta in rng.uniform(0, 2 * math.pi, 4):
+        free = region_union(rfs.slice(theta))
+        for _ in range(120):
+            u = rng.uniform([-0.5, -0.5], [4.5, 3.5])
+            if free.boundary.distance(shapely.Point(u)) < 3e-3:
+                continue
+            poly = part.placed(theta, u[0], u[1]).to_shapely()
+            if region.buffer(-1e-3).contains(poly):
+                truth = True
+            elif poly.difference(region).area > 1e-3 * poly.length:
+                truth = False
+            else:
+                continue
+            decided += 1
+            assert free.contains(shapely.Point(u)) == truth, (theta, u)
+    assert decided > 200
+
+
+def test_structure_is_constant_within_a_face():
+    """At a face's middle and near both ends of its angle range its two ends are double contacts of
+    the fixed-angle answer (the slab structure holds across the whole slab)."""
+    part = star(3, 0.4, 0.9, 0.2)
+    obs = ObstacleSet(rect(0, 0, 4, 3), (rect(1.6, 1.2, 2.2, 1.9),))
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    rng = np.random.default_rng(RNG_SEED + 1)
+    faces = [f for f in rfs.feasible_faces if f.theta_hi - f.theta_lo > 1e-3]
+    assert len(faces) > 20
+    for f in rng.choice(faces, size=8, replace=False):
+        w = f.theta_hi - f.theta_lo
+        for theta in (f.theta_lo + 1e-6 * w, 0.5 * (f.theta_lo + f.theta_hi), f.theta_hi - 1e-6 * w):
+            ref = free_space(part, obs, theta, tol)
+            p0, p1 = f.segment(theta)
+            for p in (p0, p1):
+                d = min(math.hypot(p[0] - v.x, p[1] - v.y) for v in ref.vertices)
+                assert d <= 1e-6, (f.contact, theta, p, d)
+
+
+# -- named degenerate cases -----------------------------------------------------------
+def test_square_repeats_every_quarter_turn():
+    part = rect(-0.5, -0.5, 0.5, 0.5)
+    obs = ObstacleSet(rect(0, 0, 3, 2), (star(3, 0.2, 0.45, 0.1, 1.9, 1.1),))
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    for theta in (0.3, 1.1):
+        a, b = region_union(rfs.slice(theta)), region_union(rfs.slice(theta + math.pi / 2))
+        assert a.area > 0.2
+        assert a.symmetric_difference(b).area <= 1e-9
+    # quarter turns starting away from the aligned angles (where the tolerance moves vertices by ~1e-9)
+    q = [set((round((v.angle - 0.3) % (math.pi / 2), 6), round(v.x, 6), round(v.y, 6)) for v in rfs.vertices
+                if 0.3 + k * math.pi / 2 <= v.angle % (2 * math.pi) < 0.3 + (k + 1) * math.pi / 2
+                or (k == 3 and v.angle % (2 * math.pi) < 0.3)) for k in range(4)]
+    assert q[0] == q[1] == q[2] == q[3] and q[0]
+
+
+def test_parallel_edges_at_the_critical_angle():
+    """At θ = 0 and θ = π/2 the square's edges are parallel to the sheet's: slices there and next to them."""
+    part = rect(-0.5, -0.5, 0.5, 0.5)
+    obs = ObstacleSet(rect(0, 0, 3, 2))
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    for theta in (0.0, 1e-7, math.pi / 2, math.pi / 2 - 1e-7):
+        assert_slice_equals_fixed(rfs, part, obs, theta, tol)
+    assert region_union(rfs.slice(0.0)).area == pytest.approx(2.0, rel=1e-9)
+
+
+def test_part_rotating_about_a_vertex_in_contact():
+    """A thin triangle with its reference vertex in the sheet's corner stays there over a range of angles."""
+    part = Shape(np.array([(0.0, 0.0), (1.0, 0.2), (0.2, 1.0)]))
+    obs = ObstacleSet(rect(0, 0, 3, 2))
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    for theta in np.linspace(-0.19, 0.19, 5) % (2 * math.pi):
+        sl, _ = assert_slice_equals_fixed(rfs, part, obs, theta, tol)
+        assert min(math.hypot(v.x, v.y) for v in sl.vertices) <= 1e-9
+    bl = bottom_left_rotating(part, obs, tol)
+    assert bl is not None
+
+
+def test_exact_fit_exists_at_one_angle_only():
+    """A 2 x 1 rectangle in a 2 x 1 pocket: one placement at θ = 0 (and its turn at θ = π), none between."""
+    part = rect(0, 0, 2, 1)
+    obs = ObstacleSet(rect(0, 0, 2, 1))
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    at0 = rfs.slice(0.0)
+    assert not at0.regions and not at0.segments
+    assert len(at0.points) == 1 and math.hypot(at0.points[0].x, at0.points[0].y) <= 1e-9
+    at_pi = rfs.slice(math.pi)
+    assert len(at_pi.points) == 1 and math.hypot(at_pi.points[0].x - 2, at_pi.points[0].y - 1) <= 1e-9
+    assert rfs.slice(0.01).is_empty and rfs.slice(1.0).is_empty
+    bl = bottom_left_rotating(part, obs, tol)
+    assert bl is not None and math.hypot(bl.x, bl.y) <= 1e-9 and min(bl.angle, 2 * math.pi - bl.angle) <= 1e-6
+
+
+def test_slot_that_fits_only_aligned():
+    """A 2 x 0.5 bar in a 2.3 x 0.5 slot of a sheet: free only while aligned (a segment at θ = 0)."""
+    part = rect(0, 0, 2, 0.5)
+    sheet = Shape(np.array([(0, 0), (4, 0), (4, 3), (0, 3)], dtype=float))
+    slot_walls = (rect(0.5, 1.0, 3.5, 1.5), rect(0.5, 2.0, 3.5, 2.5), rect(3.2, 1.5, 3.5, 2.0))
+    obs = ObstacleSet(sheet, slot_walls)
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    sl, ref = assert_slice_equals_fixed(rfs, part, obs, 0.0, tol)
+    inside = [s for s in sl.segments if 1.5 - 1e-9 <= s.start[1] <= 1.5 + 1e-9]
+    assert inside, sl.segments
+    assert_slice_equals_fixed(rfs, part, obs, 0.05, tol)
+
+
+# -- bottom-left ----------------------------------------------------------------------
+def _objective(part, theta, x, y):
+    pts = part.outer @ rotation_matrix(theta).T
+    return pts[:, 0].max() + x, pts[:, 1].max() + y
+
+
+def test_bottom_left_rotating_beats_every_sampled_angle_and_is_feasible():
+    part = star(3, 0.35, 0.9, 0.4)
+    obs = ObstacleSet(rect(0, 0, 4, 3), (rect(0, 0, 1.2, 1.0), star(4, 0.2, 0.4, 0.0, 2.5, 0.6)))
+    tol = tol_for(obs)
+    bl = bottom_left_rotating(part, obs, tol)
+    assert bl is not None
+    region = allowed_region(obs)
+    poly = part.placed(bl.angle, bl.x, bl.y).to_shapely()
+    assert poly.difference(region).area <= 1e-6 * poly.length
+    best = _objective(part, bl.angle, bl.x, bl.y)
+    step = 2 * math.pi / 180
+    sampled = []
+    for theta in np.arange(0, 2 * math.pi, step):
+        v = bottom_left(part, obs, theta, tol)
+        if v is not None:
+            sampled.append(_objective(part, theta, v.x, v.y)[0])
+    # the sampled fixed-angle optimum bounds ours from above; Lipschitz in θ from below
+    assert best[0] <= min(sampled) + 1e-9
+    assert best[0] >= min(sampled) - part.radius * step
+    full = rotational_free_space(part, obs, tol).bottom_left()
+    assert _objective(part, full.angle, full.x, full.y)[0] == pytest.approx(best[0], abs=1e-7)
+
+
+# -- outputs -------------------------------------------------------------------------
+def test_to_json_has_faces_and_vertices():
+    part = star(3, 0.4, 0.8)
+    obs = ObstacleSet(rect(0, 0, 3, 2))
+    rfs = rotational_free_space(part, obs, tol_for(obs))
+    doc = json.loads(json.dumps(rfs.to_json()))
+    assert doc["faces"] and doc["vertices"]
+    f = doc["faces"][0]
+    assert {"contact", "angle_range_deg", "low", "up", "placement", "feasible"} <= set(f)
+    v = doc["vertices"][0]
+    assert len(v["contacts"]) >= 3 and {"angle_deg", "x", "y"} <= set(v)
+    # a face's curves reproduce its cross-section
+    face = rfs.feasible_faces[0]
+    th = 0.5 * (face.theta_lo + face.theta_hi)
+    lo = np.clip(np.polyval([0], 0) + (f["low"]["num"][0] * math.cos(th) + f["low"]["num"][1] * math.sin(th) + f["low"]["num"][2])
+                 / (f["low"]["den"][0] * math.cos(th) + f["low"]["den"][1] * math.sin(th) + f["low"]["den"][2]), 0, 1)
+    assert lo == pytest.approx(float(np.clip(face.low.value(th), 0, 1)))
+
+
+def test_angle_range_restricts_the_sweep():
+    part = star(3, 0.4, 0.8)
+    obs = ObstacleSet(rect(0, 0, 3, 2))
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol, angle_range=(0.2, 0.9))
+    assert all(0.2 - 1e-12 <= f.theta_lo <= f.theta_hi <= 0.9 + 1e-12 for f in rfs.faces)
+    assert_slice_equals_fixed(rfs, part, obs, 0.5, tol)
+    assert rfs.slice(1.5).is_empty
