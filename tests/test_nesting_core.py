@@ -235,6 +235,13 @@ def test_sheets_search_empties_the_last_sheet_when_it_can():
     assert_no_overlap(searched)
 
 
+def test_a_search_with_nothing_to_try_ends_within_its_budget():
+    # one item at one orientation: no order move changes anything; the search must still end
+    lay = nest([Sheet.parse_spec("20x20")], [part(square(10))], NestOptions(rotations=Rotations.none(),
+                                                                            evaluations=10**6))
+    assert len(lay.placements) == 1 and lay.evaluations < 10**6
+
+
 def test_options_are_validated():
     from polyplace_cli.errors import InputError
 

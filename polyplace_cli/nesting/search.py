@@ -35,6 +35,14 @@ __all__ = ["Progress", "Search", "score"]
 
 #: share of order moves; the rest compact the best layout
 ORDER_SHARE = 0.5
+#: share of randomized contact-greedy passes, where one is cheap (GREEDY_COST); taken out of ORDER_SHARE
+GRASP_SHARE = 0.2
+#: how much the contact of each candidate is randomly boosted in those passes (0.3: up to 30 %)
+GRASP_NOISE = 0.3
+#: the contact greedy starts the search when it costs at most this many evaluations
+GREEDY_COST = 2000
+#: the search ends after this many moves in a row that asked the solver nothing
+IDLE_MOVES = 200
 #: strip score: break ties of the length by the parts' mean far edge
 SECONDARY = True
 
@@ -236,6 +244,8 @@ class Search:
         sheets = tuple(replace(s, bound=bound, failed=frozenset()) for s in best.sheets)
         state = LayoutState(sheets, best.unplaced)
         placed = [p for s in sheets for p in s.placed]
+        if not placed:
+            return False
         out = {p.item for p in placed if p.far > bound + self.tol}
         r = self.rng.random()
         if r < 0.5:
@@ -264,6 +274,69 @@ class Search:
         state = self._repair(state, removed, None)
         return state is not None and self._offer(state)
 
+    # -- the contact greedy --------------------------------------------------------
+    def _contact(self, sheet, rec) -> float:
+        """Share of the placed part's outline lying on the container's or a placed part's boundary."""
+        import shapely
+
+        shape = rec.shape.to_shapely()
+        b = rec.shape.bounds
+        eps = 1e3 * self.tol
+        near = [p.grown.to_shapely().boundary for p in sheet.placed
+                if p.grown.bounds[0] <= b[2] + eps and b[0] <= p.grown.bounds[2] + eps
+                and p.grown.bounds[1] <= b[3] + eps and b[1] <= p.grown.bounds[3] + eps]
+        near.append(sheet.containers()[rec.container].to_shapely().boundary)
+        touching = shape.boundary.intersection(shapely.union_all(near).buffer(eps, quad_segs=2))
+        return touching.length / shape.boundary.length
+
+    def contact_greedy(self, genome: Genome, window: int, noise: float = 0.0) -> Trace:
+        """A constructive pass that picks, among the next ``window`` part types of the order, the
+        placement whose outline touches most (then the bottom-left objective).
+
+        It fills pockets with the part that fits them, which is what exact fits need (a jigsaw of
+        dighe1 packs to its optimum this way). The result is a genome with the chosen orientations
+        forced, so that replaying it gives the same layout and the order search goes on from it.
+        """
+        types = self.engine.types
+        remaining = [it for it, _ in genome]
+        state = LayoutState()
+        snaps, out = [state], []
+        while remaining:
+            best = None
+            seen: list[int] = []
+            for it in remaining:
+                if it.type in seen:
+                    continue
+                if len(seen) >= window:
+                    break
+                seen.append(it.type)
+                ptype = types[it.type]
+                choices = [(-1, None)] if ptype.continuous else [(k, [o]) for k, o in enumerate(ptype.orientations)]
+                for forced, orients in choices:
+                    new = self.engine.insert(state, it, orients, hard=True)
+                    if len(new.unplaced) > len(state.unplaced):
+                        continue
+                    before = {sh.sort_key(): sh for sh in state.sheets}
+                    pos, sheet = next((i, sh) for i, sh in enumerate(new.sheets)
+                                      if len(sh.placed) > len(before.get(sh.sort_key(), sh).placed)
+                                      or sh.sort_key() not in before)
+                    rec = sheet.placed[-1]
+                    old = before.get(sheet.sort_key(), replace(sheet, placed=()))
+                    touch = self._contact(old, rec)
+                    if noise:
+                        touch *= 1.0 + noise * self.rng.random()
+                    key = (pos, -round(touch, 4), rec.far, rec.shape.bounds[1])
+                    if best is None or key < best[0]:
+                        best = (key, it, forced, new)
+            if best is None:  # the first remaining item fits nowhere: list it as the heuristic does
+                it = remaining[0]
+                best = (None, it, -1, self.engine.insert(state, it, None, hard=True))
+            _, it, forced, state = best
+            remaining.remove(it)
+            out.append((it, forced))
+            snaps.append(state)
+        return Trace(tuple(out), snaps)
+
     # -- the run ----------------------------------------------------------------
     def run(self, genome: Genome) -> LayoutState:
         try:
@@ -282,14 +355,36 @@ class Search:
         current, current_score = trace, self.best_score
         step = None
         try:
+            n_types = len({it.type for it in self.items})
+            cost = len(self.items) * n_types * max(len(t.orientations) for t in self.engine.types)
+            cheap_greedy = cost <= GREEDY_COST
+            if cheap_greedy and not self.budget.exhausted():
+                g = self.contact_greedy(trace.genome, n_types)
+                s = score(g.final, self.strip)
+                self.stats["contact greedy"] = [1, int(self._offer(g.final)), self.budget.count]
+                if not less(current_score, s, self.tol):
+                    current, current_score = g, s
+            idle = 0
             while not self.budget.exhausted():
                 before = self.budget.count
-                if self.rng.random() < ORDER_SHARE:
+                if idle > IDLE_MOVES:
+                    break  # nothing left to try (one item, one orientation, nothing to compact)
+                r = self.rng.random()
+                if cheap_greedy and r < GRASP_SHARE:
+                    # a randomized contact greedy (GRASP): exact fits are found by it (dighe2)
+                    kind = "grasp"
+                    g = self.contact_greedy(current.genome, n_types, noise=GRASP_NOISE)
+                    s = score(g.final, self.strip)
+                    improved = self._offer(g.final)
+                    if not less(current_score, s, self.tol):
+                        current, current_score = g, s
+                elif r < ORDER_SHARE:
                     kind = "order"
                     g = self._mutate(current.genome)
-                    if g == current.genome:
-                        continue
                     improved = False
+                    if g == current.genome:
+                        idle += 1
+                        continue
                     t = self.construct(g, current, worse_than=current_score)
                     if t is not None:
                         s = score(t.final, self.strip)
@@ -309,6 +404,7 @@ class Search:
                 else:
                     kind = "compact"
                     improved = self._compact_sheets()
+                idle = idle + 1 if self.budget.count == before else 0
                 st = self.stats.setdefault(kind, [0, 0, 0])
                 st[0] += 1
                 st[1] += int(bool(improved))

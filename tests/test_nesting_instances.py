@@ -1,0 +1,49 @@
+"""The nesting on the shared benchmark instances (skipped when ../shared is absent)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from polyplace_cli import io
+from polyplace_cli.checking import check_layout
+from polyplace_cli.model import NestOptions
+from polyplace_cli.nesting import nest
+
+
+def _run(instances, name, **options):
+    path = instances / f"{name}.json"
+    return nest(io.read_sheets(path), io.read_parts(path), NestOptions(**options))
+
+
+@pytest.mark.shared
+@pytest.mark.parametrize("name", ["dighe1", "dighe2"])
+def test_jigsaws_pack_to_their_exact_optimum(instances, tmp_path, name):
+    # pieces that tile a 100 x 100 square: every piece of the tiling is an exact fit
+    lay = _run(instances, name, evaluations=300, seed=0)
+    assert not lay.unplaced
+    assert lay.sheets[0].length() == pytest.approx(100.0, abs=1e-9)
+    assert lay.utilization() == pytest.approx(1.0, abs=1e-9)
+    io.write_layout(lay, tmp_path)
+    rep = check_layout(tmp_path / "layout.json")
+    assert rep.ok, [str(p) for p in rep.problems]
+
+
+@pytest.mark.shared
+def test_the_constructive_pass_matches_the_classical_bottom_left(instances):
+    # nfp_blf (Clipper no-fit polygons, same objective) reaches 76.87 % on fu in one pass
+    lay = _run(instances, "fu")
+    assert lay.utilization() >= 0.7687 - 1e-4
+    assert lay.evaluations == 48  # 12 items x 4 orientations, one question each
+
+
+@pytest.mark.shared
+def test_instance_layouts_pass_the_checker(instances, tmp_path):
+    lay = _run(instances, "jakobs1", evaluations=200)
+    io.write_layout(lay, tmp_path)
+    rep = check_layout(tmp_path / "layout.json")
+    assert rep.ok, [str(p) for p in rep.problems]
+    doc = json.loads((tmp_path / "layout.json").read_text())
+    assert doc["options"]["evaluations"] == 200
+    assert doc["sheets"][0]["length"] == pytest.approx(lay.sheets[0].length())
