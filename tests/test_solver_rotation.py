@@ -292,3 +292,48 @@ def test_angle_range_restricts_the_sweep():
     assert all(0.2 - 1e-12 <= f.theta_lo <= f.theta_hi <= 0.9 + 1e-12 for f in rfs.faces)
     assert_slice_equals_fixed(rfs, part, obs, 0.5, tol)
     assert rfs.slice(1.5).is_empty
+
+
+# -- mesh and picture -----------------------------------------------------------------
+def _small_rfs():
+    part = star(3, 0.4, 0.8)
+    obs = ObstacleSet(rect(0, 0, 3, 2))
+    return rotational_free_space(part, obs, tol_for(obs))
+
+
+def test_obj_and_ply_meshes_lie_on_the_faces(tmp_path):
+    from polyplace_cli.io.mesh import triangulate, write_obj, write_ply
+
+    rfs = _small_rfs()
+    V, T, scale = triangulate(rfs, theta_scale=2.0)
+    assert scale == 2.0 and len(T) > 0 and T.max() < len(V)
+    # every mesh vertex is a point of a face's cross-section at θ = z / scale
+    faces = rfs.feasible_faces
+    rng = np.random.default_rng(RNG_SEED)
+    for i in rng.choice(len(V), size=50, replace=False):
+        x, y, z = V[i]
+        th = z / scale
+        d = min(shapely.LineString(f.segment(th)).distance(shapely.Point(x, y)) if
+                np.hypot(*np.subtract(*f.segment(th))) > 0 else math.hypot(x - f.segment(th)[0][0], y - f.segment(th)[0][1])
+                for f in faces if f.contains_angle(th, 1e-9))
+        assert d <= 1e-9
+    obj = write_obj(tmp_path / "fs.obj", rfs)
+    text = obj.read_text().splitlines()
+    assert text[1].startswith("# z = theta_rad * ")
+    assert sum(line.startswith("v ") for line in text) == len(triangulate(rfs)[0])
+    assert sum(line.startswith("f ") for line in text) == len(triangulate(rfs)[1])
+    ply = write_ply(tmp_path / "fs.ply", rfs, theta_scale=1.0).read_text().splitlines()
+    n_v = int(next(line for line in ply if line.startswith("element vertex")).split()[-1])
+    n_f = int(next(line for line in ply if line.startswith("element face")).split()[-1])
+    body = ply[ply.index("end_header") + 1:]
+    assert len(body) == n_v + n_f and body[-1].startswith("3 ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["fs.obj", "fs.ply"]  # no temporary files left
+
+
+def test_png_picture(tmp_path):
+    from polyplace_cli.render.rotation import write_png
+
+    path = write_png(tmp_path / "fs.png", _small_rfs(), size=(4, 3), dpi=60)
+    data = path.read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 5000
+    assert [p.name for p in tmp_path.iterdir()] == ["fs.png"]
