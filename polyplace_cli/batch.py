@@ -65,10 +65,11 @@ class Status(Enum):
     UNPLACED = "unplaced"  # finished, some parts left out
     INVALID = "invalid"  # its input could not be read (exit 2)
     ERROR = "error"  # an internal error, or its worker kept dying (exit 3)
+    INTERRUPTED = "interrupted"  # the batch was stopped (Ctrl-C) before the job finished (exit 130)
 
     @property
     def exit_code(self) -> int:
-        return {"ok": 0, "unplaced": 1, "invalid": 2, "error": 3}[self.value]
+        return {"ok": 0, "unplaced": 1, "invalid": 2, "error": 3, "interrupted": 130}[self.value]
 
 
 @dataclass(frozen=True)
@@ -394,18 +395,25 @@ def run_batch(
         if progress is not None:
             progress(result, len(results), total)
 
-    for r in invalid:
-        finish(r)
-    if tasks:
-        if scheduler is not None:
-            from .distributed import run_on_cluster
+    try:
+        for r in invalid:
+            finish(r)
+        if tasks:
+            if scheduler is not None:
+                from .distributed import run_on_cluster
 
-            report.workers = run_on_cluster(tasks, scheduler, finish)
-        else:
-            report.workers = min(workers or default_workers(), len(tasks))
-            _run_local(tasks, report.workers, finish)
-    report.results = [results[i] for i in sorted(results)]
-    write_summary(report)
+                report.workers = run_on_cluster(tasks, scheduler, finish)
+            else:
+                report.workers = min(workers or default_workers(), len(tasks))
+                _run_local(tasks, report.workers, finish)
+    finally:
+        # also when interrupted: batch.json then tells which jobs finished
+        for t in tasks:
+            if t.index not in results:
+                results[t.index] = JobResult(t.index, t.name, str(t.job.path), Status.INTERRUPTED,
+                                             message="the batch was stopped before this job finished", attempts=0)
+        report.results = [results[i] for i in sorted(results)]
+        write_summary(report)
     return report
 
 

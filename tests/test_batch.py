@@ -26,7 +26,8 @@ def test_folder_names_are_stems_made_unique():
     pytest.param(["ok", "ok"], 0, id="all placed"),
     pytest.param(["ok", "unplaced"], 1, id="some unplaced"),
     pytest.param(["unplaced", "invalid", "ok"], 2, id="invalid beats unplaced"),
-    pytest.param(["invalid", "error"], 3, id="internal error beats all"),
+    pytest.param(["invalid", "error"], 3, id="internal error beats invalid"),
+    pytest.param(["error", "interrupted", "ok"], 130, id="interrupted"),
 ])
 def test_exit_code_is_the_worst_job(tmp_path, statuses, code):
     results = [JobResult(i, f"j{i}", f"j{i}.toml", Status(s)) for i, s in enumerate(statuses)]
@@ -90,7 +91,8 @@ def test_a_batch_of_invalid_jobs_writes_its_summary(tmp_path):
     assert summary["format"] == "polyplace.batch"
     (entry,) = summary["jobs"]
     assert entry["status"] == "invalid" and entry["out"] is None and "parts[1].source" in entry["message"]
-    assert summary["stats"] == {"jobs": 1, "ok": 0, "unplaced": 0, "invalid": 1, "error": 0, "exit_code": 2}
+    assert summary["stats"] == {"jobs": 1, "ok": 0, "unplaced": 0, "invalid": 1, "error": 0, "interrupted": 0,
+                                "exit_code": 2}
 
 
 def test_batch_arguments_are_checked(tmp_path):

@@ -214,6 +214,28 @@ quantity = 2
     assert la["sheets"] == lb["sheets"] and la["unplaced"] == lb["unplaced"]
 
 
+def test_ctrl_c_stops_the_batch_and_says_which_jobs_finished(jobs, tmp_path):
+    import subprocess
+    import sys
+
+    long = [j for j in jobs if j.stem == "long"]
+    exe = Path(sys.executable).parent / "polyplace"
+    out = tmp_path / "out"
+    proc = subprocess.Popen([str(exe), "batch", *map(str, long * 3), "--workers", "1", "--out", str(out)],
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    time.sleep(2.5)  # started, and inside the first job
+    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err and "interrupted" in err
+    summary = json.loads((out / BATCH_FILE).read_text())
+    statuses = [j["status"] for j in summary["jobs"]]
+    assert len(statuses) == 3 and statuses[-1] == "interrupted", statuses
+    assert not [p for p in out.iterdir() if p.name.startswith(".")], "no temporary folder left"
+    for j in summary["jobs"]:
+        assert (out / j["name"]).is_dir() == (j["status"] == "ok")
+
+
 def _kill_when_running(pids, delay: float, killed: list) -> threading.Thread:
     """Kill the first process in ``pids()`` after ``delay`` seconds of the job running."""
     def run():

@@ -56,7 +56,7 @@ def batch(
     summary = report.to_json()
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
-    counts = ", ".join(f"{summary['stats'][k]} {k}" for k in ("ok", "unplaced", "invalid", "error") if summary["stats"][k])
+    counts = ", ".join(f"{summary['stats'][k]} {k}" for k in ("ok", "unplaced", "invalid", "error", "interrupted") if summary["stats"][k])
     typer.echo(f"{len(report.results)} jobs: {counts}; summary in {report.out / 'batch.json'}", err=True)
     raise typer.Exit(report.exit_code)
 
