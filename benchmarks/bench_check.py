@@ -126,10 +126,17 @@ def _judge(chunk):
     from oracles import compare_with_oracle
     from polyplace_cli.checking import overlap_depths
 
-    pairs, tol = chunk
+    pairs, kinds, tol = chunk
     depth, _a, _w = overlap_depths([p[0] for p in pairs], [p[1] for p in pairs])
     res = compare_with_oracle(pairs, depth, tol)
-    return {k: (v if isinstance(v, int) else len(v)) for k, v in res.items()}
+    out = {k: (v if isinstance(v, int) else len(v)) for k, v in res.items()}
+    by_kind = {}
+    for kind in sorted(set(kinds)):
+        idx = [i for i, k in enumerate(kinds) if k == kind]
+        r = compare_with_oracle([pairs[i] for i in idx], depth[idx], tol)
+        by_kind[kind] = {k: (v if isinstance(v, int) else len(v)) for k, v in r.items()}
+    out["by_kind"] = by_kind
+    return out
 
 
 def bench_pairs(n: int, seed: int = 6, workers: int = 2) -> dict:
@@ -138,17 +145,19 @@ def bench_pairs(n: int, seed: int = 6, workers: int = 2) -> dict:
 
     tol = Tolerance.for_bounds((0.0, 0.0, 100.0, 100.0)).position
     t = time.perf_counter()
-    pairs, _kinds = make_pairs(n, seed, tol)
+    pairs, kinds = make_pairs(n, seed, tol)
     t_gen = time.perf_counter() - t
     t = time.perf_counter()
     overlap_depths([p[0] for p in pairs], [p[1] for p in pairs])
     t_checker = time.perf_counter() - t
     t = time.perf_counter()
-    chunks = [(pairs[i::workers], tol) for i in range(workers)]
+    chunks = [(pairs[i::workers], kinds[i::workers], tol) for i in range(workers)]
     with mp.get_context("fork").Pool(workers) as pool:
         parts = pool.map(_judge, chunks)
     t_oracle = time.perf_counter() - t
-    total = {k: sum(p[k] for p in parts) for k in parts[0]}
+    total = {k: sum(p[k] for p in parts) for k in parts[0] if k != "by_kind"}
+    total["by_kind"] = {kind: {k: sum(p["by_kind"][kind][k] for p in parts) for k in parts[0]["by_kind"][kind]}
+                        for kind in parts[0]["by_kind"]}
     total.update(generate_seconds=t_gen, checker_seconds=t_checker, oracle_seconds=t_oracle, seed=seed, tol=tol)
     print(total, flush=True)
     return total
@@ -182,6 +191,11 @@ def section(rows, pairs) -> str:
                   f"| {p['pairs']:,} | {p['overlapping']:,} | {p['caught']:,} | {p['missed']} | "
                   f"{p['false_alarms']} | {p['tolerance_cases']} | {p['checker_seconds']:.2f} | "
                   f"{p['oracle_seconds']:.1f} |", "",
+                  "| kind | pairs | exact overlaps | caught | missed | false alarms | tolerance cases |",
+                  "|---|---:|---:|---:|---:|---:|---:|",
+                  *[f"| {k} | {v['pairs']:,} | {v['overlapping']:,} | {v['caught']:,} | {v['missed']} | "
+                    f"{v['false_alarms']} | {v['tolerance_cases']} |" for k, v in p["by_kind"].items()],
+                  "",
                   "Tolerance cases are exact overlaps at most 2·tol deep that the checker calls touching, as "
                   "ALGORITHM.md §7 asks. The test suite runs the same 20,000 pairs "
                   "(`tests/test_check_pairs.py`, in one process)."]

@@ -13,6 +13,9 @@ Depth (the one rule, ALGORITHM.md §7)
     An overlap is a problem exactly when its depth exceeds
     ``Tolerance.position``: overlaps thinner than that are touching. The same
     rule decides parts outside the sheet and in its holes or defects.
+    Depth measures thickness, not reach: a needle-thin spike that pokes far
+    into a neighbour but is nowhere thicker than the tolerance is touching,
+    as ALGORITHM.md §7 has it ("overlaps thinner than it count as touching").
 
 Distances (spacing, margin) are shapely's exact-on-floats distances between
 the closed regions; a gap is a problem when it is less than
