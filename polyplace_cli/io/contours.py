@@ -62,6 +62,8 @@ class _Ring:
     depth: int = 0
     parent: int | None = None
     order: int = 0
+    #: the ring's true area from the exact piece integrals, when known
+    exact: float | None = None
 
 
 @dataclass
@@ -75,37 +77,90 @@ class Region:
     order: tuple
     area: float = 0.0
     curved: list = field(default_factory=list)
+    #: True when ``area`` is exact (from the pieces' integrals), not from a finer flattening
+    exact: bool = False
 
 
 def _fmt(p) -> str:
     return f"({p[0]:.6g}, {p[1]:.6g})"
 
 
-def _flatten(curve: Curve, tol: float, bands: bool = True) -> tuple[np.ndarray, list]:
-    """The curve's polyline (each piece turned to continue from the last) and its curved runs."""
-    pts = []
-    curved = []
+@dataclass
+class _Flat:
+    """A curve flattened: its polyline, the bands of its curved pieces, exact area terms."""
+
+    pts: np.ndarray
+    bands: list
+    #: ∫ x dy - y dx along the whole curve, in the direction of ``pts`` (exact)
+    integral: float
+    #: (polyline, exact integral) of each curved piece, both in the direction of ``pts``
+    arcs: list
+
+
+def _shoelace2(q: np.ndarray) -> float:
+    return float(np.sum(q[:-1, 0] * q[1:, 1] - q[1:, 0] * q[:-1, 1]))
+
+
+def _flatten(curve: Curve, tol: float, bands: bool = True) -> _Flat:
+    """The curve's polyline, each piece turned to continue from the last."""
+    pts, out_bands, arcs = [], [], []
+    total = 0.0
+    signs = []
     for i, piece in enumerate(curve.pieces):
         q = piece.flatten(tol)
+        sign = 1.0
         if i == 1 and len(curve.pieces) > 1:
             first = pts[0]
             ends = (first[0], first[-1])
             if min(np.hypot(*(q[0] - e)) for e in ends) > min(np.hypot(*(q[-1] - e)) for e in ends):
-                q = q[::-1]
+                q, sign = q[::-1], -1.0
             if np.hypot(*(first[-1] - q[0])) > np.hypot(*(first[0] - q[0])):
                 pts[0] = first[::-1]
+                signs[0] = -signs[0]
+                total = -total
+                if arcs and arcs[0][2] == 0:
+                    arcs[0] = (arcs[0][0][::-1], -arcs[0][1], 0)
         elif i > 1 and np.hypot(*(pts[-1][-1] - q[0])) > np.hypot(*(pts[-1][-1] - q[-1])):
-            q = q[::-1]
-        if piece.curved and bands:
-            curved.append(piece.band(q, tol))
+            q, sign = q[::-1], -1.0
+        integral = sign * piece.integral()
+        total += integral
+        signs.append(sign)
+        if piece.curved:
+            if bands:
+                out_bands.append(piece.band(q, tol))
+            arcs.append((q, integral, i))
         pts.append(q if i == 0 else q[1:])
-    return np.vstack(pts), curved
+    return _Flat(np.vstack(pts), out_bands, total, arcs)
 
 
 def _ring_polygon(pts: np.ndarray) -> Polygon:
     if len(pts) > 1 and np.allclose(pts[0], pts[-1], rtol=0, atol=0):
         pts = pts[:-1]
     return Polygon(pts) if len(pts) >= 3 else Polygon()
+
+
+def _face_area(shell: Polygon, arcs: list) -> float | None:
+    """The true area of a face of the chains: its polygon's plus what each curved piece adds to its chords.
+
+    A piece is found on the face's ring by an inner vertex of its flattening
+    (those are never moved by closing gaps); one of a single chord has no
+    inner vertex and is left at its chord (it is within the chord tolerance).
+    """
+    ring = np.asarray(shell.exterior.coords)[:-1]
+    index = {(float(x), float(y)): k for k, (x, y) in enumerate(ring)}
+    n = len(ring)
+    area2 = _shoelace2(np.vstack([ring, ring[:1]]))
+    for q, integral in arcs:
+        if len(q) < 3:
+            continue
+        k = index.get((float(q[1][0]), float(q[1][1])))
+        if k is None:
+            continue
+        nxt = ring[(k + 1) % n]
+        forward = np.hypot(*(nxt - q[2])) <= np.hypot(*(nxt - q[0]))
+        extra = integral - _shoelace2(q)
+        area2 += extra if forward else -extra
+    return abs(area2) / 2
 
 
 class _Assembler:
@@ -122,14 +177,16 @@ class _Assembler:
 
     # -- rings ------------------------------------------------------------------
     def _closed_ring(self, c: Curve) -> _Ring | None:
-        pts, curved = _flatten(c, self.tol, self.bands)
-        poly = _ring_polygon(pts)
+        f = _flatten(c, self.tol, self.bands)
+        poly = _ring_polygon(f.pts)
+        exact = abs(f.integral) / 2
         if not poly.is_empty and not poly.is_valid:
             poly = self._repair_self_intersection(poly, c.label)
+            exact = None
         if poly.is_empty or poly.area <= self.gap * max(poly.length, self.gap) * 0.5:
             self.report.skip("contour", "degenerate (no area)")
             return None
-        return _Ring(poly, [c.label], set(c.specs), curved, c.group, c.fallback)
+        return _Ring(poly, [c.label], set(c.specs), f.bands, c.group, c.fallback, exact=exact)
 
     def _repair_self_intersection(self, poly: Polygon, label: str) -> Polygon:
         why = explain_validity(poly)
@@ -137,6 +194,8 @@ class _Assembler:
         polys = sorted((g for g in getattr(fixed, "geoms", [fixed]) if isinstance(g, Polygon) and g.area > 0),
                        key=lambda g: -g.area)
         total = sum(g.area for g in polys)
+        if total <= self.gap * max(poly.length, self.gap) * 0.5:
+            return Polygon()  # a speck: reported as degenerate
         if polys and polys[0].area >= (1.0 - 1e-3) * total:
             main = Polygon(polys[0].exterior)
             lost = abs(poly.area - main.area) + total - polys[0].area
@@ -189,9 +248,11 @@ class _Assembler:
         if not open_curves:
             return []
         flat = []
+        arcs = []  # (polyline, exact integral) of every curved piece of the chains
         for c in open_curves:
-            pts, curved = _flatten(c, self.tol, self.bands)
-            flat.append((c, pts, curved))
+            f = _flatten(c, self.tol, self.bands)
+            flat.append((c, f.pts, f.bands))
+            arcs += [(q, integral) for q, integral, _ in f.arcs]
         self._snap_ends([(c, pts) for c, pts, _ in flat])
         lines = [LineString(pts) for _, pts, _ in flat if len(pts) >= 2 and LineString(pts).length > 0]
         if not lines:
@@ -212,7 +273,8 @@ class _Assembler:
             members = [flat[i] for i in near]
             rings.append(_Ring(shell, [m[0].label for m in members][:6], set().union(*(m[0].specs for m in members)),
                                [q for m in members for q in m[2]], members[0][0].group if members else "",
-                               all(m[0].fallback for m in members) if members else False))
+                               all(m[0].fallback for m in members) if members else False,
+                               exact=_face_area(shell, arcs)))
         del ftree
         leftovers = [g for coll in (cuts, dangles, invalid) for g in getattr(coll, "geoms", []) if g.length > 0]
         if leftovers:
@@ -340,7 +402,8 @@ class _Assembler:
                            f"read as a sheet frame, not a part (sheet_frame='keep' keeps it)")
         self.report.skip("sheet frame", "rectangle around all parts")
         keep = [r for r in rings if r is not f]
-        return self._nest([_Ring(r.poly, r.labels, r.specs, r.curved, r.group, r.fallback) for r in keep])
+        return self._nest([_Ring(r.poly, r.labels, r.specs, r.curved, r.group, r.fallback, exact=r.exact)
+                           for r in keep])
 
     def _use_fallbacks(self, rings: list[_Ring]) -> list[_Ring]:
         """HATCH boundaries count only where no outline ring coincides with them."""
@@ -388,12 +451,18 @@ class _Assembler:
             if len(pieces) > 1:
                 self.report.warn(f"{self.where}: the holes of {self._name(r)} cut it into {len(pieces)} pieces; "
                                  f"each is a part of its own")
+            exact = None
+            if len(pieces) == 1 and r.exact is not None and all(h.exact is not None for h in holes):
+                # exact only when the holes neither touch the outline nor each other
+                if abs(pieces[0].area - (r.poly.area - sum(h.poly.area for h in holes))) <= 1e-9 * r.poly.area:
+                    exact = r.exact - sum(h.exact for h in holes)
             for k, piece in enumerate(sorted(pieces, key=lambda g: -g.area)):
                 specs = set().union(*(m.specs for m in members))
                 curved = [q for m in members for q in m.curved]
                 order = (min(r.specs) if r.specs else 0, round(piece.bounds[0], 9), round(piece.bounds[1], 9), k)
                 regions.append(Region(piece, piece, tuple(sorted(specs)), tuple(r.labels), order,
-                                      curved=curved))
+                                      area=exact if exact is not None else 0.0, curved=curved))
+                regions[-1].exact = exact is not None
         regions.sort(key=lambda g: g.order)
         return regions
 
@@ -445,7 +514,9 @@ def assemble(curves: list[Curve], *, tol: float, gap: float, where: str, report:
 
 def regions_with_area(curves: list[Curve], coarse: list[Region], *, tol: float, gap: float, where: str,
                       role: str, frame: str) -> None:
-    """Fill in each region's true area from a finer flattening of the same curves."""
+    """Fill in the true area of each region not known exactly, from a finer flattening of the same curves."""
+    if all(c.exact for c in coarse):
+        return
     scratch = ReadReport(where)
     try:
         fine = _Assembler(curves, tol=tol, gap=gap, where=where, report=scratch, role=role, frame=frame,
@@ -463,4 +534,5 @@ def regions_with_area(curves: list[Curve], coarse: list[Region], *, tol: float, 
             match = next((f for f in fine if f.raw.intersects(p)), None)
             pairs.append((c, match))
     for c, f in pairs:
-        c.area = float(f.raw.area) if f is not None else float(c.raw.area)
+        if not c.exact:
+            c.area = float(f.raw.area) if f is not None else float(c.raw.area)

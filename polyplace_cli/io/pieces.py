@@ -46,6 +46,10 @@ class Piece:
     def flatten(self, tol: float) -> np.ndarray:  # pragma: no cover - abstract
         raise NotImplementedError
 
+    def integral(self) -> float:
+        """∫ x dy - y dx along the piece, exactly (twice the signed area it sweeps about the origin)."""
+        raise NotImplementedError
+
     def band(self, pts: np.ndarray, tol: float):
         """A region that holds the curve between the vertices ``pts`` of its flattening.
 
@@ -89,6 +93,9 @@ class Line(Piece):
     def flatten(self, tol: float) -> np.ndarray:
         return np.array([self.start, self.end], dtype=float)
 
+    def integral(self) -> float:
+        return float(self.start[0] * self.end[1] - self.end[0] * self.start[1])
+
 
 @dataclass
 class Arc(Piece):
@@ -114,7 +121,8 @@ class Arc(Piece):
             step = math.pi / 2
         else:
             step = 2.0 * math.acos(1.0 - tol / r)
-        n = max(_count(abs(self.sweep) / step), 3 if abs(self.sweep) > math.pi else 1)
+        # at least two chords, so that every curved piece has an inner vertex (contours finds it by that)
+        n = max(_count(abs(self.sweep) / step), 3 if abs(self.sweep) > math.pi else 2)
         a = self.a0 + self.sweep * np.linspace(0.0, 1.0, n + 1)
         pts = self.center + r * np.column_stack((np.cos(a), np.sin(a)))
         pts[0], pts[-1] = self.start, self.end
@@ -123,6 +131,12 @@ class Arc(Piece):
     def band(self, pts: np.ndarray, tol: float):
         d = pts - self.center
         return _tangent_band(pts, np.column_stack((-d[:, 1], d[:, 0])))
+
+    def integral(self) -> float:
+        r, (cx, cy) = self.radius, self.center
+        a0, a1 = self.a0, self.a0 + self.sweep
+        return float(r * cx * (math.sin(a1) - math.sin(a0)) - r * cy * (math.cos(a1) - math.cos(a0))
+                     + r * r * self.sweep)
 
 
 @dataclass
@@ -151,7 +165,7 @@ class EllipseArc(Piece):
         big = max(float(np.hypot(*self.major)), float(np.hypot(*self.minor)))
         step = math.sqrt(8.0 * tol / big) if big > 0 else math.pi
         step = min(step, math.pi / 2)
-        n = max(_count(abs(self.sweep) / step), 3 if abs(self.sweep) > math.pi else 1)
+        n = max(_count(abs(self.sweep) / step), 3 if abs(self.sweep) > math.pi else 2)
         pts = self._at(self.t0 + self.sweep * np.linspace(0.0, 1.0, n + 1))
         pts[0], pts[-1] = self.start, self.end
         return pts
@@ -164,6 +178,12 @@ class EllipseArc(Piece):
         t = np.arctan2(cs[1], cs[0])
         tang = np.outer(-np.sin(t), self.major) + np.outer(np.cos(t), self.minor)
         return _tangent_band(pts, tang)
+
+    def integral(self) -> float:
+        c, M, N = self.center, self.major, self.minor
+        p0, p1 = self._at(np.array([self.t0, self.t0 + self.sweep]))
+        d = p1 - p0
+        return float(c[0] * d[1] - c[1] * d[0] + (M[0] * N[1] - M[1] * N[0]) * self.sweep)
 
 
 def _bernstein(points: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -194,10 +214,22 @@ class Bezier(Piece):
             return np.array([self.start, self.end])
         dd = p[:-2] - 2 * p[1:-1] + p[2:]
         m = d * (d - 1) * float(np.hypot(dd[:, 0], dd[:, 1]).max())
-        n = _count(math.sqrt(m / (8.0 * tol))) if m > 0 else 1
+        n = max(2, _count(math.sqrt(m / (8.0 * tol)))) if m > 0 else 2
         pts = _bernstein(p, np.linspace(0.0, 1.0, n + 1))
         pts[0], pts[-1] = self.start, self.end
         return pts
+
+    def integral(self) -> float:
+        # x y' - y x' is a polynomial of degree 2d - 1: Gauss-Legendre with d + 1 nodes is exact
+        p = self.points
+        d = len(p) - 1
+        if d < 2:
+            return float(p[0][0] * p[-1][1] - p[-1][0] * p[0][1])
+        x, w = np.polynomial.legendre.leggauss(d + 1)
+        t = (x + 1) / 2
+        b = _bernstein(p, t)
+        db = d * _bernstein(p[1:] - p[:-1], t)
+        return float(np.sum(w * (b[:, 0] * db[:, 1] - b[:, 1] * db[:, 0])) / 2)
 
 
 def _collinear(p: np.ndarray) -> bool:
@@ -229,6 +261,13 @@ class SplinePiece(Piece):
             except Exception:  # noqa: BLE001 - ezdxf raises on unclamped knots and the like
                 self._beziers = None
         self.curved = not (len(cps) == 2 or (len(cps) > 2 and _collinear(cps)))
+
+    def integral(self) -> float:
+        if self._beziers:
+            return float(sum(b.integral() for b in self._beziers))
+        pts = self.flatten(1e-7 * max(1e-9, float(np.ptp(np.asarray(
+            [(p[0], p[1]) for p in self.tool.control_points]), axis=0).max())))
+        return float(np.sum(pts[:-1, 0] * pts[1:, 1] - pts[1:, 0] * pts[:-1, 1]))
 
     def flatten(self, tol: float) -> np.ndarray:
         if self._beziers:

@@ -5,14 +5,19 @@ sheet's box, so everything inside is in layout coordinates with y up; the
 sheet's outline and holes are drawn in it, and each placement is a
 ``<g class="placement">`` whose ``matrix(a c b d tx ty)`` is the placement's
 matrix: its content is the part as drawn in its file (file frame and units).
-Read back by ``svg_read``, a point (X, Y) of the sheet comes out at
+Arcs, circles, bulges and ellipses are SVG arcs and splines their Bézier
+pieces, so the SVG holds the same curves as the DXF. Read back by
+``svg_read``, a point (X, Y) of the sheet comes out at
 ``(X - xmin, Y - ymin)`` in millimetres (the page's lower-left corner is the
 reader's origin).
 """
 
 from __future__ import annotations
 
+import math
 from xml.sax.saxutils import quoteattr
+
+import numpy as np
 
 from ..model import SheetLayout
 from .dxf_write import _sheet_specs, part_specs
@@ -29,29 +34,122 @@ def _n(v: float) -> str:
     return "0" if s == "-0" else s
 
 
-def spec_path_d(s: EntitySpec) -> str:
-    """SVG path data of one entity (lines exact; arcs and splines as Béziers)."""
-    from ezdxf import path as ezpath
+def _arc_to(r: float, large: bool, ccw: bool, p, rx: float | None = None, rot_deg: float = 0.0) -> str:
+    ry = r
+    rx = r if rx is None else rx
+    return (f"A{_n(rx)} {_n(ry)} {_n(rot_deg)} {1 if large else 0} {1 if ccw else 0} "
+            f"{_n(p[0])} {_n(p[1])}")
 
-    p = ezpath.make_path(build_entity(s))
-    out = []
-    for sub in p.sub_paths() if p.has_sub_paths else [p]:
-        st = sub.start
-        out.append(f"M{_n(st.x)} {_n(st.y)}")
-        for cmd in sub.commands():
-            t = cmd.type.name
-            if t == "LINE_TO":
-                out.append(f"L{_n(cmd.end.x)} {_n(cmd.end.y)}")
-            elif t == "CURVE3_TO":
-                out.append(f"Q{_n(cmd.ctrl.x)} {_n(cmd.ctrl.y)} {_n(cmd.end.x)} {_n(cmd.end.y)}")
-            elif t == "CURVE4_TO":
-                out.append(f"C{_n(cmd.ctrl1.x)} {_n(cmd.ctrl1.y)} {_n(cmd.ctrl2.x)} {_n(cmd.ctrl2.y)} "
-                           f"{_n(cmd.end.x)} {_n(cmd.end.y)}")
-            elif t == "MOVE_TO":
-                out.append(f"M{_n(cmd.end.x)} {_n(cmd.end.y)}")
-        if sub.is_closed:
-            out.append("Z")
+
+def _bulge_d(p0, p1, bulge: float) -> str:
+    if abs(bulge) < 1e-12:
+        return f"L{_n(p1[0])} {_n(p1[1])}"
+    theta = 4.0 * math.atan(bulge)
+    c = math.hypot(p1[0] - p0[0], p1[1] - p0[1])
+    if c == 0:
+        return ""
+    r = c / (2.0 * abs(math.sin(theta / 2.0)))
+    return _arc_to(r, abs(theta) > math.pi, theta > 0, p1)
+
+
+def _ellipse_d(s: EntitySpec) -> str:
+    c = np.array(s.get("center")[:2], dtype=float)
+    major = np.array(s.get("major_axis")[:2], dtype=float)
+    ratio = float(s.get("ratio", 1.0))
+    minor = ratio * np.array([-major[1], major[0]])
+    t0 = float(s.get("start_param", 0.0))
+    t1 = float(s.get("end_param", 2 * math.pi))
+    sweep = (t1 - t0) % (2 * math.pi) or 2 * math.pi
+    rx, ry = float(np.hypot(*major)), float(np.hypot(*major)) * ratio
+    rot = math.degrees(math.atan2(major[1], major[0]))
+
+    def at(t):
+        return c + math.cos(t) * major + math.sin(t) * minor
+
+    p0 = at(t0)
+    out = [f"M{_n(p0[0])} {_n(p0[1])}"]
+    steps = 2 if sweep > math.pi else 1  # an SVG arc of a full turn is empty: two halves
+    for k in range(1, steps + 1):
+        p = at(t0 + sweep * k / steps)
+        out.append(f"A{_n(rx)} {_n(ry)} {_n(rot)} {1 if sweep / steps > math.pi else 0} 1 {_n(p[0])} {_n(p[1])}")
+    if abs(sweep - 2 * math.pi) < 1e-12:
+        out.append("Z")
     return " ".join(out)
+
+
+def _spline_d(s: EntitySpec) -> str:
+    e = build_entity(s)
+    tool = e.construction_tool()
+    out = []
+    try:
+        if tool.is_rational:
+            raise ValueError("rational")
+        beziers = list(tool.bezier_decomposition())
+    except Exception:  # noqa: BLE001 - rational or unclamped: a fine polyline instead
+        pts = [(v.x, v.y) for v in tool.flattening(1e-4 * max(1e-9, _size(tool)), segments=16)]
+        return "M" + " L".join(f"{_n(x)} {_n(y)}" for x, y in pts)
+    for k, b in enumerate(beziers):
+        q = [(float(v[0]), float(v[1])) for v in b]
+        if k == 0:
+            out.append(f"M{_n(q[0][0])} {_n(q[0][1])}")
+        if len(q) == 4:
+            out.append("C" + " ".join(f"{_n(x)} {_n(y)}" for x, y in q[1:]))
+        elif len(q) == 3:
+            out.append("Q" + " ".join(f"{_n(x)} {_n(y)}" for x, y in q[1:]))
+        elif len(q) == 2:
+            out.append(f"L{_n(q[1][0])} {_n(q[1][1])}")
+        else:
+            from .pieces import Bezier
+
+            pts = Bezier(np.asarray(q)).flatten(1e-4 * max(1e-9, _size(tool)))
+            out.append("L" + " L".join(f"{_n(x)} {_n(y)}" for x, y in pts[1:]))
+    return " ".join(out)
+
+
+def _size(tool) -> float:
+    cps = np.asarray([(p[0], p[1]) for p in tool.control_points])
+    return float(np.ptp(cps, axis=0).max()) if len(cps) else 1.0
+
+
+def spec_path_d(s: EntitySpec) -> str:
+    """SVG path data of one entity: lines exact, arcs and ellipses as SVG arcs, splines as their Béziers."""
+    t = s.dxftype
+    if t == "LINE":
+        a, b = s.get("start"), s.get("end")
+        return f"M{_n(a[0])} {_n(a[1])} L{_n(b[0])} {_n(b[1])}"
+    if t == "CIRCLE":
+        c, r = s.get("center"), float(s.get("radius"))
+        return (f"M{_n(c[0] + r)} {_n(c[1])} " + _arc_to(r, False, True, (c[0] - r, c[1])) + " "
+                + _arc_to(r, False, True, (c[0] + r, c[1])) + " Z")
+    if t == "ARC":
+        c, r = s.get("center"), float(s.get("radius"))
+        a0, a1 = math.radians(float(s.get("start_angle"))), math.radians(float(s.get("end_angle")))
+        sweep = (a1 - a0) % (2 * math.pi) or 2 * math.pi
+        p0 = (c[0] + r * math.cos(a0), c[1] + r * math.sin(a0))
+        if sweep > math.pi:  # in two halves, so that a full turn is drawn too
+            pm = (c[0] + r * math.cos(a0 + sweep / 2), c[1] + r * math.sin(a0 + sweep / 2))
+            p1 = (c[0] + r * math.cos(a0 + sweep), c[1] + r * math.sin(a0 + sweep))
+            return f"M{_n(p0[0])} {_n(p0[1])} " + _arc_to(r, False, True, pm) + " " + _arc_to(r, False, True, p1)
+        p1 = (c[0] + r * math.cos(a1), c[1] + r * math.sin(a1))
+        return f"M{_n(p0[0])} {_n(p0[1])} " + _arc_to(r, False, True, p1)
+    if t == "LWPOLYLINE":
+        pts = [p for p in s.points]
+        if not pts:
+            return ""
+        closed = bool(int(s.get("flags", 0)) & 1)
+        out = [f"M{_n(pts[0][0])} {_n(pts[0][1])}"]
+        n = len(pts)
+        for i in range(n - 1 + (1 if closed else 0)):
+            a, b = pts[i], pts[(i + 1) % n]
+            out.append(_bulge_d(a, b, float(a[4]) if len(a) > 4 else 0.0))
+        if closed:
+            out.append("Z")
+        return " ".join(x for x in out if x)
+    if t == "ELLIPSE":
+        return _ellipse_d(s)
+    if t == "SPLINE":
+        return _spline_d(s)
+    raise ValueError(f"unsupported DXF type: {t}")
 
 
 def sheet_svg(sl: SheetLayout, units: str) -> str:
