@@ -28,6 +28,7 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from ..geometry import Shape, Tolerance
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, contact_segments, part_edges
@@ -66,6 +67,17 @@ class _Obstacle:
     lo: np.ndarray  # bounding box of the translations where the part meets it
     hi: np.ndarray
     goff: int = 0  # global number of this obstacle's first edge
+    _tree: object = None
+
+    def pairs(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(segment, parallelogram) index pairs whose bounding boxes meet (tree built once)."""
+        if self.para.count == 0 or len(lo) == 0:
+            z = np.zeros(0, dtype=int)
+            return z, z
+        if self._tree is None:
+            q = self.para
+            self._tree = shapely.STRtree(shapely.box(q.lo[:, 0], q.lo[:, 1], q.hi[:, 0], q.hi[:, 1]))
+        return self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
 
 
 @dataclass(eq=False)
@@ -186,7 +198,8 @@ class IncrementalSolver:
         idx = np.nonzero(near)[0]
         if len(idx) and ob.para.count:
             C = ContactSegments(state.p0[idx], state.p1[idx], np.zeros(len(idx), dtype=int), idx, idx)
-            F = free_intervals(C, ob.para, self.tol.position)
+            ci, pi = ob.pairs(lo[idx], hi[idx])
+            F = free_intervals(C, ob.para, self.tol.position, ci, pi)
             src = idx[F.contact]
             d = state.p1[src] - state.p0[src]
             n0 = state.p0[src] + F.x0[:, None] * d
@@ -217,7 +230,14 @@ class IncrementalSolver:
         if C.count == 0:
             return state
         Qall = _concat_para([o.para for o in nearby])
-        F = free_intervals(C, Qall, self.tol.position)
+        lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
+        cis, pis, off = [], [], 0
+        for o in nearby:
+            ci, pi = o.pairs(lo, hi)
+            cis.append(ci)
+            pis.append(pi + off)
+            off += o.para.count
+        F = free_intervals(C, Qall, self.tol.position, np.concatenate(cis), np.concatenate(pis))
         c = F.contact
         a = C.a[c]
         d = C.b[c] - a
