@@ -41,7 +41,7 @@ def _ring(data, where: str) -> np.ndarray:
     return a
 
 
-def instance_shape(shape: dict, where: str) -> Shape:
+def instance_shape(shape: dict, where: str, report: ReadReport | None = None) -> Shape:
     """A Shape from an instance's ``{type, data}`` (simple_polygon or polygon with inner rings)."""
     if not isinstance(shape, dict) or "data" not in shape:
         raise InputError(f"{where}: 'shape' must be an object with 'type' and 'data'")
@@ -54,12 +54,36 @@ def instance_shape(shape: dict, where: str) -> Shape:
             raise InputError(f"{where}: a 'polygon' shape needs data.outer")
         s = Shape(_ring(data["outer"], where), tuple(_ring(h, f"{where} inner {k}")
                                                        for k, h in enumerate(data.get("inner") or [])))
+        if s.holes and not s.to_shapely().is_valid:
+            # inner rings that touch or cross the outer one (defects at a hide's edge): take them away
+            import shapely
+
+            g = shapely.Polygon(s.outer).difference(shapely.union_all([shapely.Polygon(h) for h in s.holes]))
+            pieces = sorted((q for q in getattr(g, "geoms", [g]) if q.geom_type == "Polygon"), key=lambda q: -q.area)
+            if not pieces:
+                raise InputError(f"{where}: its inner rings cover it")
+            if len(pieces) > 1 and report is not None:
+                report.repair(f"{where}: its inner rings cut it into {len(pieces)} pieces; kept the largest "
+                              f"(area {pieces[0].area:.6g} of {g.area:.6g})")
+            elif report is not None:
+                report.repair(f"{where}: inner rings touch or cross the outer ring; taken away from it")
+            s = Shape.from_shapely(pieces[0])
     else:
         raise InputError(f"{where}: shape type {kind!r} is not supported (simple_polygon, polygon)")
-    if not s.to_shapely().is_valid:
+    poly = s.to_shapely()
+    if not poly.is_valid:
+        import shapely
         from shapely.validation import explain_validity
 
-        raise InputError(f"{where}: invalid polygon ({explain_validity(s.to_shapely())})")
+        why = explain_validity(poly)
+        fixed = shapely.make_valid(poly)
+        pieces = sorted((g for g in getattr(fixed, "geoms", [fixed]) if g.geom_type == "Polygon"),
+                        key=lambda g: -g.area)
+        if report is None or not pieces or pieces[0].area < 0.99 * sum(g.area for g in pieces):
+            raise InputError(f"{where}: invalid polygon ({why})")
+        report.repair(f"{where}: invalid polygon ({why}); kept its main piece, area {pieces[0].area:.6g} of "
+                      f"{poly.area:.6g}")
+        s = Shape.from_shapely(pieces[0])
     return s
 
 
@@ -92,7 +116,7 @@ def read_instance(path: str | Path, *, role: str = "parts", units: str | None = 
         for item in doc["items"]:
             iid = item.get("id")
             w = f"{where}: item {iid}"
-            s = instance_shape(item.get("shape"), w)
+            s = instance_shape(item.get("shape"), w, report)
             demand = item.get("demand", 1)
             if not isinstance(demand, int) or demand < 0:
                 raise InputError(f"{w}: demand must be a whole number ≥ 0, got {demand!r}")
@@ -114,8 +138,8 @@ def read_instance(path: str | Path, *, role: str = "parts", units: str | None = 
     for b in doc.get("bins") or []:
         bid = b.get("id")
         w = f"{where}: bin {bid}"
-        s = instance_shape(b.get("shape"), w)
-        zones = [instance_shape(z.get("shape"), f"{w} zone {k}") for k, z in enumerate(b.get("zones") or [])]
+        s = instance_shape(b.get("shape"), w, report)
+        zones = [instance_shape(z.get("shape"), f"{w} zone {k}", report) for k, z in enumerate(b.get("zones") or [])]
         if zones:
             import shapely
 
