@@ -313,3 +313,39 @@ def test_svg_and_curved_parts_by_absolute_path(tmp_path):
     pls[1]["y"] = pls[1]["matrix"][1][2] = 46.0  # 4 mm into copy 1 (the gasket spans y 5..55 in its file)
     rep = check_layout(save(tmp_path, layout([sheet("300x200", (0, 0, 300, 200), pls)])))
     assert kinds(rep) == ["overlap"] and rep.problems[0].measure > 3.0
+
+
+# -- benchmark instances (../shared) ------------------------------------------------
+
+@pytest.mark.parametrize("name", ["jakobs1", "shirts", "albano"])
+def test_instance_parts_on_a_strip(instances, tmp_path, name):
+    """Every item of a benchmark instance, each in a cell of its own on a strip, turned a half:
+    clean; then one item slid into its neighbour is found, by name and copy."""
+    from polyplace_cli.io import read_parts
+
+    src = str(instances / f"{name}.json")
+    parts = read_parts(src, target_units="mm")
+    cell = max(max(p.shape.bounds[2] - p.shape.bounds[0], p.shape.bounds[3] - p.shape.bounds[1]) for p in parts)
+    pls, k = [], 0
+    for p in parts:
+        for c in range(1, p.quantity + 1):
+            # turned a half about the file origin, then moved so its box starts at (k * cell, 0)
+            x0, y0, x1, y1 = p.shape.bounds
+            pls.append(placement(p.name, src, c, k * cell + x1, y1, 180.0))
+            k += 1
+    height = cell
+    data = layout([sheet(f"strip:{height:.17g}", (0, 0, k * cell, height), pls, length=k * cell)])
+    rep = check_layout(data, base_dir=tmp_path)
+    assert rep.ok, rep.problems[:3]
+    assert rep.parts == len(pls)
+    # slide the first placement right until its box reaches well into the second's
+    pl = data["sheets"][0]["placements"][0]
+    x0, _y0, x1, _y1 = next(p for p in parts if p.name == pl["part"]).shape.bounds
+    shift = cell - (x1 - x0) + 0.3 * cell
+    pl["x"] += shift
+    pl["matrix"][0][2] += shift
+    rep = check_layout(data, base_dir=tmp_path)
+    over = [p for p in rep.problems if p.kind.value == "overlap"]
+    assert over and {p.kind.value for p in rep.problems} == {"overlap"}
+    first = (pls[0]["part"], 1)
+    assert all(first in {(r.name, r.copy) for r in p.parts} for p in over)
