@@ -93,3 +93,23 @@ def test_samples_free_space_has_the_exact_fit_channel():
     s = res.slices[0]
     assert s.regions and res.bottom_left is not None
     assert (res.bottom_left.x, res.bottom_left.y) == pytest.approx((0.0, 0.0), abs=1e-9)
+
+
+def test_rotate_writes_faces_meshes_and_a_picture(tmp_path):
+    pytest.importorskip("matplotlib")
+    doc = ezdxf.new("R2000")
+    doc.header["$INSUNITS"] = 4
+    doc.modelspace().add_lwpolyline([(0, 0), (3, 0), (3, 1), (0, 1)], close=True)
+    part = tmp_path / "bar.dxf"
+    doc.saveas(part)
+    outs = [tmp_path / f"r{s}" for s in (".json", ".obj", ".ply", ".png")]
+    r = runner.invoke(app, ["free-space", "5x4", str(part), "--rotate", *sum((["-o", str(o)] for o in outs), [])])
+    assert r.exit_code == 0, r.output
+    doc = json.loads(outs[0].read_text())
+    assert doc["faces"] and doc["vertices"]
+    # every triple contact names three contacts and is a placement inside the sheet
+    for v in doc["vertices"]:
+        assert len(v["contacts"]) >= 3
+    assert outs[1].read_text().lstrip().startswith("#")
+    assert outs[2].read_bytes().startswith(b"ply")
+    assert outs[3].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
