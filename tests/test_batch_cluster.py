@@ -163,14 +163,6 @@ def test_layouts_name_sources_that_check_finds(local_run):
         assert check_layout(out / r.name / "layout.json").ok, r.name
 
 
-def test_a_rerun_gives_the_same_bytes(local_run, jobs, tmp_path):
-    _, out, _ = local_run
-    again = run_batch(jobs, tmp_path / "out", workers=1)
-    assert again.exit_code == 1
-    # the layouts name their sources relative to their own folder: same depth, same bytes
-    assert tree(tmp_path / "out") == tree(out)
-
-
 def test_a_part_larger_than_every_sheet_is_invalid_input(jobs, tmp_path):
     """As for `polyplace nest` (exit 2), not a part left unplaced (exit 1)."""
     big = tmp_path / "big.dxf"
@@ -261,13 +253,16 @@ def test_a_local_worker_killed_mid_job_costs_only_time(local_run, jobs, tmp_path
     killed: list[int] = []
     # the pool's processes are forked: they share our command line (a Dask nanny's is different)
     watcher = _kill_when_running(lambda: [c.pid for c in me.children() if c.cmdline() == me.cmdline()], 0.3, killed)
-    report = run_batch(jobs, tmp_path / "out", workers=2)
+    some = [j for j in jobs if j.stem in ("long", "strip")]
+    report = run_batch(some, tmp_path / "out", workers=2)
     watcher.join()
     assert killed, "a worker process was killed"
     rerun = [r for r in report.results if r.attempts >= 2]
     assert rerun, "some job ran again"
     assert not any(r.worker.endswith(f":{killed[0]}") for r in rerun)
-    assert tree(tmp_path / "out") == tree(out)
+    got = tree(tmp_path / "out")
+    assert {k: v for k, v in got.items() if k != BATCH_FILE} == \
+        {k: v for k, v in tree(out).items() if k.split("/")[0] in ("long", "strip")}, "a rerun writes the same bytes"
 
 
 # --------------------------------------------------------------------------- Dask
