@@ -27,9 +27,9 @@ def progress_line(result, done: int, total: int) -> str:
 @app.command("batch")
 @guarded
 def batch(
-    jobs: List[Path] = typer.Argument(..., metavar="JOB.toml...", help="Job files to run."),
+    jobs: List[Path] = typer.Argument(..., metavar="JOB.toml", help="Job files to run."),
     workers: Optional[int] = typer.Option(None, "--workers", "-w", min=1,
-                                          help="Local worker processes, one job each [the cores]."),
+                                          help="Local worker processes, one job each (default: one per core)."),
     out: Path = typer.Option(Path("batch-out"), "--out", "-o",
                              help="Results go to OUT/<job>/ and the summary to OUT/batch.json."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
