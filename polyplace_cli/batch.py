@@ -203,9 +203,9 @@ def execute(task: Task) -> JobResult:
     result = JobResult(task.index, task.name, str(task.job.path), Status.ERROR,
                        worker=f"{socket.gethostname()}:{os.getpid()}")
     try:
-        if task.version != __version__:
-            raise InputError(f"this worker runs polyplace {__version__}, the client {task.version}: "
-                             "install the same version on both")
+        if task.version != __version__:  # an environment to fix, not the job's input: ERROR
+            raise PolyplaceError(f"this worker runs polyplace {__version__}, the client {task.version}: "
+                                 "install the same version on both")
         with tempfile.TemporaryDirectory(prefix="polyplace-job-") as tmp:
             job = task.job if task.inputs is None else _materialize(task, Path(tmp) / "in")
             layout = _nest(job, start)

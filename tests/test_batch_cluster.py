@@ -309,3 +309,48 @@ def test_a_dask_worker_killed_mid_job_reruns_elsewhere(cluster, local_run, jobs,
     got = tree(tmp_path / "out")
     assert {k: v for k, v in got.items() if k.startswith("long/")} == expected
     assert not [p for p in (tmp_path / "out").iterdir() if p.name.startswith(".")]
+
+
+# --------------------------------------------------------------------------- one task, in this process
+
+
+def test_a_task_carries_its_inputs_to_workers_without_the_clients_files(jobs, tmp_path):
+    """What a Dask worker does, here: the job's files exist only as the bytes sent with it."""
+    import shutil
+
+    from polyplace_cli.batch import execute, make_tasks
+
+    root = tmp_path / "client"
+    shutil.copytree(jobs[0].parent, root)
+    (task,), _ = make_tasks([root / "sheets.toml"], tmp_path / "out", send_inputs=True)
+    assert sorted(p.name for p in task.inputs) == ["bracket.dxf", "plate.dxf"]
+    shutil.rmtree(root)  # the worker cannot see the client's folders
+    result = execute(task)
+    assert result.status is Status.OK, result.message
+    layout = json.loads(result.files["layout.json"])
+    sources = {p["source"] for s in layout["sheets"] for p in s["placements"]}
+    assert sources == {"../../client/parts/bracket.dxf", "../../client/parts/plate.dxf"}, \
+        "layouts name the client's files, not the worker's copies"
+
+
+def test_a_worker_of_another_version_refuses_the_job(jobs, tmp_path):
+    from dataclasses import replace
+
+    from polyplace_cli.batch import execute, make_tasks
+
+    (task,), _ = make_tasks(jobs[:1], tmp_path / "out")
+    result = execute(replace(task, version="0.0.0-other"))
+    assert result.status is Status.ERROR and "install the same version" in result.message
+    assert result.files == {}
+
+
+def test_an_unreadable_part_file_makes_the_job_invalid(tmp_path):
+    from polyplace_cli.batch import execute, make_tasks
+
+    (tmp_path / "broken.dxf").write_text("this is no DXF\n")
+    job = tmp_path / "broken.toml"
+    job.write_text('[sheet]\nsize = [100, 100]\n\n[[parts]]\nsource = "broken.dxf"\n')
+    (task,), _ = make_tasks([job], tmp_path / "out")
+    result = execute(task)
+    assert result.status is Status.INVALID and result.files == {}
+    assert result.message.startswith(f"{job}:4: part 'broken.dxf': "), result.message
