@@ -169,12 +169,14 @@ def _folder_names(paths: list[Path]) -> list[str]:
 
 
 def make_tasks(paths: Iterable[str | Path], out: str | Path, *,
-               send_inputs: bool = False) -> tuple[list[Task], list[JobResult]]:
+               send_inputs: bool | None = False) -> tuple[list[Task], list[JobResult]]:
     """Load every job file: tasks for the valid ones, INVALID results for the rest.
 
     Each job's layout will name its files relative to ``out/<job>/``, where
     it is written (so ``polyplace check`` finds them). With ``send_inputs``
-    each task carries the bytes of the files its job reads.
+    each task carries the bytes of the files its job reads; with
+    ``send_inputs=None`` it carries none and names them by absolute paths
+    (for workers on shared storage).
     """
     paths = [Path(p) for p in paths]
     tasks: list[Task] = []
@@ -182,7 +184,10 @@ def make_tasks(paths: Iterable[str | Path], out: str | Path, *,
     for index, (path, name) in enumerate(zip(paths, _folder_names(paths))):
         try:
             job = load_job(path).for_output(Path(out) / name)
-            inputs = {f: f.read_bytes() for f in job.input_files()} if send_inputs else None
+            if send_inputs is None:
+                job, inputs = job.absolute(), None
+            else:
+                inputs = {f: f.read_bytes() for f in job.input_files()} if send_inputs else None
         except InputError as err:
             invalid.append(JobResult(index, name, str(path), Status.INVALID, message=str(err), attempts=0))
             continue
@@ -356,6 +361,7 @@ def run_batch(
     *,
     workers: int | None = None,
     scheduler: str | None = None,
+    shared_storage: bool = False,
     progress: Progress | None = None,
     started: Callable[[int], None] | None = None,
 ) -> BatchReport:
@@ -363,7 +369,8 @@ def run_batch(
 
     Locally, ``workers`` processes (the cores by default) each run one job at
     a time; with ``scheduler`` (a Dask scheduler's address) the jobs go to
-    that cluster instead, their input files sent with them. ``progress`` is
+    that cluster instead, their input files sent with them, or with
+    ``shared_storage`` read by the workers at their absolute paths. ``progress`` is
     called once per finished job with ``(result, finished, total)``, and
     ``started`` once with the number of jobs, before any runs.
     Invalid jobs are reported and the others still run; see
@@ -380,7 +387,10 @@ def run_batch(
 
         require_dask()
         check_address(scheduler)
-    tasks, invalid = make_tasks(jobs, out, send_inputs=scheduler is not None)
+    if shared_storage and scheduler is None:
+        raise InputError("--shared-storage applies to --scheduler runs only")
+    send = None if shared_storage else scheduler is not None
+    tasks, invalid = make_tasks(jobs, out, send_inputs=send)
     tasks, refused = _refuse_unsafe_folders(tasks, out)
     invalid += refused
     total = len(tasks) + len(invalid)

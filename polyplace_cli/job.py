@@ -329,6 +329,12 @@ class Job:
             parts=tuple(replace(p, label=label(p.path)) for p in self.parts),
         )
 
+    def absolute(self) -> "Job":
+        """The same job with absolute file paths, for workers that share the
+        client's storage but not its working folder."""
+        paths = [s.path for s in self.sheets if s.path is not None] + [p.path for p in self.parts]
+        return self.rebased({p: p.absolute() for p in paths})
+
     def rebased(self, files: dict[Path, Path]) -> "Job":
         """The same job reading copies of its inputs: ``files`` maps each
         sheet and part path (file or folder) to its copy. ``path`` and the

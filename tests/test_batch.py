@@ -100,6 +100,8 @@ def test_batch_arguments_are_checked(tmp_path):
         run_batch([], tmp_path)
     with pytest.raises(InputError, match="--workers"):
         run_batch([tmp_path / "x.toml"], tmp_path, workers=0)
+    with pytest.raises(InputError, match="--shared-storage applies to --scheduler"):
+        run_batch([tmp_path / "x.toml"], tmp_path, shared_storage=True)
 
 
 def test_cli_reports_invalid_jobs_with_exit_2(tmp_path):

@@ -283,6 +283,16 @@ def test_a_cluster_run_writes_what_a_local_run_writes(cluster, local_run, jobs, 
     assert tree(tmp_path / "out") == tree(out)
 
 
+def test_workers_on_shared_storage_write_the_same(cluster, local_run, jobs, tmp_path):
+    _, out, _ = local_run
+    some = [j for j in jobs if j.stem in ("sheets", "strip")]
+    report = run_batch(some, tmp_path / "out", scheduler=cluster.scheduler_address, shared_storage=True)
+    assert report.exit_code == 0
+    got = tree(tmp_path / "out")
+    assert {k: v for k, v in got.items() if k != BATCH_FILE} == \
+        {k: v for k, v in tree(out).items() if k.split("/")[0] in ("sheets", "strip")}
+
+
 def test_a_dask_worker_killed_mid_job_reruns_elsewhere(cluster, local_run, jobs, tmp_path):
     import dask.distributed as dd
 
@@ -338,7 +348,8 @@ def test_a_worker_of_another_version_refuses_the_job(jobs, tmp_path):
 
     from polyplace_cli.batch import execute, make_tasks
 
-    (task,), _ = make_tasks(jobs[:1], tmp_path / "out")
+    (task,), _ = make_tasks(jobs[:1], tmp_path / "out", send_inputs=None)
+    assert task.inputs is None and all(p.path.is_absolute() for p in task.job.parts)
     result = execute(replace(task, version="0.0.0-other"))
     assert result.status is Status.ERROR and "install the same version" in result.message
     assert result.files == {}

@@ -34,6 +34,9 @@ def batch(
                              help="Results go to OUT/<job>/ and the summary to OUT/batch.json."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler", metavar="ADDRESS",
                                             help="Run on a Dask scheduler, e.g. tcp://10.0.0.5:8786."),
+    shared_storage: bool = typer.Option(False, "--shared-storage",
+                                        help="With --scheduler: workers read the part files at their absolute "
+                                             "paths (the same on every machine) instead of receiving them."),
     as_json: bool = typer.Option(False, "--json", help="Print batch.json on stdout."),
 ) -> None:
     """Run many jobs, locally in parallel or on a Dask cluster; exit 0 only if every part of every job was placed."""
@@ -48,7 +51,8 @@ def batch(
             typer.echo(progress_line(result, done, total), err=True)
 
     try:
-        report = run_batch(jobs, out, workers=workers, scheduler=scheduler, progress=progress,
+        report = run_batch(jobs, out, workers=workers, scheduler=scheduler, shared_storage=shared_storage,
+                           progress=progress,
                            started=live.start if live is not None else None)
     finally:
         if live is not None:
