@@ -289,12 +289,60 @@ class ContactSweep:
             pos = np.searchsorted(self._codes, codes)
         return self._rt[pos]
 
+    def _roots_inside(self, rows, k1, k2, A, B):
+        """For each (slab row, curve key, curve key): does the crossing of the two curves fall strictly
+        inside the slab? Returns ``(row, theta)`` of the crossings inside."""
+        codes = (k1.astype(np.int64) + 2) * (8 * self.K + 8) + (k2 + 2)
+        R = self._crossing_roots(codes)  # (n, 4)
+        a, b = A[rows][:, None], B[rows][:, None]
+        t = a + np.mod(R - a, 2 * math.pi)
+        atol = self.tol.angle
+        inside = np.isfinite(t) & (t > a + atol) & (t < b - atol)
+        r2, c2 = np.nonzero(inside)
+        return r2, t[r2, c2]
+
     def _split_angles(self, A: np.ndarray, B: np.ndarray):
         """For slabs ``(A[i], B[i])``: ``(slab, theta)`` of every meeting of two bound curves that are
-        neighbours along ξ at the slab's middle, strictly inside the slab."""
+        neighbours along ξ at the slab's middle, strictly inside the slab.
+
+        A blocked interval nested in another one over the whole slab cannot
+        change the union of the blocked intervals, so its bounds are left out
+        of the order: a pair is dropped when, at the middle, some other pair's
+        interval contains it and neither of its bounds meets the container's
+        bound of the same side inside the slab.
+        """
         M = 0.5 * (A + B)
         blocking, lam, mu, lkey, ukey = self.evaluate(M)
-        vals = np.concatenate([np.where(blocking, lam, np.inf), np.where(blocking, mu, np.inf)], axis=1)
+        T, K = blocking.shape
+        # nesting at the middle: sorted by λ, the interval holding the running maximum of μ before it
+        L = np.where(blocking, lam, np.inf)
+        U = np.where(blocking, mu, -np.inf)
+        order = np.argsort(L, axis=1, kind="stable")
+        Us = np.take_along_axis(U, order, axis=1)
+        idx = np.broadcast_to(np.arange(K), (T, K))
+        cm = np.maximum.accumulate(Us, axis=1)
+        holder = np.maximum.accumulate(np.where(Us >= cm, idx, 0), axis=1)
+        prev_max = np.concatenate([np.full((T, 1), -np.inf), cm[:, :-1]], axis=1)
+        prev_hold = np.concatenate([np.zeros((T, 1), dtype=int), holder[:, :-1]], axis=1)
+        nested_s = np.isfinite(Us) & (prev_max > Us)
+        rows, cols = np.nonzero(nested_s)
+        drop = np.zeros((T, K), dtype=bool)
+        if rows.size:
+            inner = order[rows, cols]
+            outer = order[rows, prev_hold[rows, cols]]
+            r_all = np.concatenate([rows, rows])
+            k1 = np.concatenate([lkey[rows, outer], ukey[rows, outer]])
+            k2 = np.concatenate([lkey[rows, inner], ukey[rows, inner]])
+            same = k1 == k2
+            bad = np.zeros(r_all.size, dtype=bool)
+            sel = np.flatnonzero(~same)
+            if sel.size:
+                hit, _ = self._roots_inside(r_all[sel], k1[sel], k2[sel], A, B)
+                bad[sel[hit]] = True
+            bad = bad[: rows.size] | bad[rows.size:]
+            drop[rows[~bad], inner[~bad]] = True
+        live = blocking & ~drop
+        vals = np.concatenate([np.where(live, lam, np.inf), np.where(live, mu, np.inf)], axis=1)
         keys = np.concatenate([lkey, ukey], axis=1)
         order = np.argsort(vals, axis=1, kind="stable")
         sv = np.take_along_axis(vals, order, axis=1)
@@ -304,14 +352,8 @@ class ContactSweep:
         rows, cols = np.nonzero(ok)
         if rows.size == 0:
             return rows, np.zeros(0)
-        codes = (k1[rows, cols].astype(np.int64) + 2) * (8 * self.K + 8) + (k2[rows, cols] + 2)
-        R = self._crossing_roots(codes)  # (n, 4)
-        a, b = A[rows][:, None], B[rows][:, None]
-        t = a + np.mod(R - a, 2 * math.pi)
-        atol = self.tol.angle
-        inside = np.isfinite(t) & (t > a + atol) & (t < b - atol)
-        r2, c2 = np.nonzero(inside)
-        return rows[r2], t[r2, c2]
+        r2, t = self._roots_inside(rows, k1[rows, cols], k2[rows, cols], A, B)
+        return rows[r2], t
 
     def sweep(self, lo: float, hi: float, events: tuple[np.ndarray, np.ndarray]):
         """Leaf slabs over ``[lo, hi]``: list of ``(a, b, intervals)`` in θ order.
