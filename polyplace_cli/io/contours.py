@@ -469,10 +469,10 @@ class _Assembler:
 
 def _conservative(region: Region, tol: float, role: str) -> Polygon:
     """Add (parts) or take away (sheets) the bands of the curved pieces: exact where edges are straight."""
-    bands = [b for b in region.curved if not b.is_empty]
+    bands = [g for b in region.curved if not b.is_empty for g in getattr(b, "geoms", [b])]
     if not bands or tol <= 0:
         return region.raw
-    band = shapely.union_all(bands)
+    band = shapely.union_all(np.array(bands, dtype=object))
     if role == "parts":
         g = shapely.union_all([region.raw, band])
     else:

@@ -16,6 +16,7 @@ The conservative nesting polygon of ``contours`` relies on these bounds.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -62,7 +63,7 @@ class Piece:
 
 
 def _tangent_band(pts: np.ndarray, tangents: np.ndarray):
-    """The union of the triangles (p_i, t_i, p_i+1), t_i where the tangents at p_i and p_i+1 meet.
+    """The triangles (p_i, t_i, p_i+1), t_i where the tangents at p_i and p_i+1 meet.
 
     A convex stretch of curve turning less than a half turn lies in its
     triangle, so the band is exact at the vertices: a straight edge that
@@ -70,18 +71,19 @@ def _tangent_band(pts: np.ndarray, tangents: np.ndarray):
     """
     import shapely
 
-    tris = []
-    for i in range(len(pts) - 1):
-        p, q = pts[i], pts[i + 1]
-        u, v = tangents[i], tangents[i + 1]
-        det = u[0] * (-v[1]) - u[1] * (-v[0])
-        if abs(det) <= 1e-15 * (np.hypot(*u) * np.hypot(*v)):
-            continue
-        s = ((q[0] - p[0]) * (-v[1]) - (q[1] - p[1]) * (-v[0])) / det
-        t = p + s * u
-        tris.append(shapely.Polygon([p, t, q]))
-    tris = [g for g in tris if g.is_valid and g.area > 0]
-    return shapely.union_all(tris) if tris else shapely.Polygon()
+    p, q = pts[:-1], pts[1:]
+    u, v = tangents[:-1], tangents[1:]
+    det = -u[:, 0] * v[:, 1] + u[:, 1] * v[:, 0]
+    ok = np.abs(det) > 1e-15 * np.hypot(u[:, 0], u[:, 1]) * np.hypot(v[:, 0], v[:, 1])
+    d = q - p
+    s = np.where(ok, (-d[:, 0] * v[:, 1] + d[:, 1] * v[:, 0]) / np.where(ok, det, 1.0), 0.0)
+    t = p + s[:, None] * u
+    tri = np.stack([p, t, q, p], axis=1)[ok]
+    if not len(tri):
+        return shapely.Polygon()
+    polys = shapely.polygons(tri)
+    polys = polys[shapely.area(polys) > 0]
+    return shapely.MultiPolygon(list(polys)) if len(polys) else shapely.Polygon()
 
 
 @dataclass
@@ -186,6 +188,11 @@ class EllipseArc(Piece):
         return float(c[0] * d[1] - c[1] * d[0] + (M[0] * N[1] - M[1] * N[0]) * self.sweep)
 
 
+@functools.lru_cache(maxsize=32)
+def _gauss(n: int):
+    return np.polynomial.legendre.leggauss(n)
+
+
 def _bernstein(points: np.ndarray, t: np.ndarray) -> np.ndarray:
     d = len(points) - 1
     out = np.zeros((len(t), 2))
@@ -225,7 +232,7 @@ class Bezier(Piece):
         d = len(p) - 1
         if d < 2:
             return float(p[0][0] * p[-1][1] - p[-1][0] * p[0][1])
-        x, w = np.polynomial.legendre.leggauss(d + 1)
+        x, w = _gauss(d + 1)
         t = (x + 1) / 2
         b = _bernstein(p, t)
         db = d * _bernstein(p[1:] - p[:-1], t)
