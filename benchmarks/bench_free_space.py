@@ -190,7 +190,8 @@ def write_section(text: str, path: Path = ROOT / "BENCHMARKS.md") -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--peer-python", default=str(ROOT.parent / "peer-venv" / "bin" / "python"))
-    ap.add_argument("--write", action="store_true")
+    ap.add_argument("--write", action="store_true", help="replace this section of BENCHMARKS.md")
+    ap.add_argument("--out", help="also write the section to this file")
     args = ap.parse_args()
     peer = args.peer_python if Path(args.peer_python).exists() else None
     case = bench_case(peer)
@@ -199,6 +200,8 @@ def main() -> None:
     print(text)
     if args.write:
         write_section(text)
+    if args.out:
+        Path(args.out).write_text(text + "\n")
 
 
 if __name__ == "__main__":

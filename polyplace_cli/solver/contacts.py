@@ -26,15 +26,11 @@ __all__ = ["PartEdges", "ObstacleEdges", "ContactSegments", "part_edges", "obsta
 _CROSS_SLACK = 1e-9
 
 
-def _dedupe(ring: np.ndarray, eps: float) -> np.ndarray:
-    """Drop repeated consecutive vertices (they make zero-length edges)."""
-    if len(ring) < 2:
-        return ring
-    nxt = np.roll(ring, -1, axis=0)
-    keep = np.hypot(*(nxt - ring).T) > eps
-    if not keep.any():
-        return ring[:1]
-    return ring[keep]
+def _dedupe(ring: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Drop repeated consecutive vertices (zero-length edges); also the kept vertices' indices."""
+    orig = np.arange(len(ring))
+    keep = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T) > eps
+    return ring[keep], orig[keep]
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,11 +69,7 @@ def part_edges(part: Shape, angle: float, eps: float) -> PartEdges:
     R = rotation_matrix(angle)
     starts, ends, prevs, rings, idx = [], [], [], [], []
     for r, ring in enumerate(part.rings):
-        keep_idx = np.arange(len(ring))
-        nxt = np.roll(ring, -1, axis=0)
-        keep = np.hypot(*(nxt - ring).T) > eps
-        ring = ring[keep]
-        keep_idx = keep_idx[keep]
+        ring, keep_idx = _dedupe(ring, eps)
         if len(ring) < 3:
             continue
         pts = ring @ R.T
@@ -94,11 +86,7 @@ def part_edges(part: Shape, angle: float, eps: float) -> PartEdges:
 
 def _ring_edges(ring: np.ndarray, eps: float, reverse: bool):
     """One ring's edges with the free side on the left (``reverse`` for placed parts)."""
-    orig = np.arange(len(ring))
-    nxt = np.roll(ring, -1, axis=0)
-    keep = np.hypot(*(nxt - ring).T) > eps
-    ring = ring[keep]
-    orig = orig[keep]
+    ring, orig = _dedupe(ring, eps)
     if len(ring) < 3:
         return None
     if not reverse:

@@ -142,24 +142,31 @@ class FixedAngleSolver:
         slack = 2 * self.tol.position
         return clo - plo - slack, chi - phi + slack
 
-    def pieces(self, part: Shape, angle: float, window=None) -> _Pieces | None:
+    def _prepared(self, part: Shape, angle: float):
+        """The part's edges, its contacts in the feasible window, and the parallelograms there.
+
+        ``None`` when the part cannot fit the container's bounding box at all.
+        """
         tol = self.tol.position
         P = part_edges(part, angle, tol)
         C = contact_segments(P, self.E)
+        Q = parallelograms(P, self.E, tol)
         win = self._window(P)
         if win is not None:
             lo, hi = win
             if np.any(lo > hi):
                 return None
-            if window is not None:
-                lo = np.maximum(lo, window[0])
-                hi = np.minimum(hi, window[1])
             C = _in_window(C, lo, hi)
-        Q = parallelograms(P, self.E, tol)
-        if win is not None:
             keep = np.all(Q.hi >= lo, axis=1) & np.all(Q.lo <= hi, axis=1)
             Q = Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
-        F = free_intervals(C, Q, tol)
+        return P, C, Q, win
+
+    def pieces(self, part: Shape, angle: float) -> _Pieces | None:
+        prepared = self._prepared(part, angle)
+        if prepared is None:
+            return None
+        P, C, Q, _ = prepared
+        F = free_intervals(C, Q, self.tol.position)
         a = C.a[F.contact]
         d = C.b[F.contact] - a
         return _Pieces(P, self.E, C, Q, F, a + F.x0[:, None] * d, a + F.x1[:, None] * d)
@@ -289,20 +296,14 @@ class FixedAngleSolver:
         feasible vertex found: the whole free space is never built.
         """
         tol = self.tol.position
-        P = part_edges(part, angle, tol)
-        C = contact_segments(P, self.E)
-        win = self._window(P)
-        if win is not None:
-            lo, hi = win
-            if np.any(lo > hi):
-                return None
-            C = _in_window(C, lo, hi)
+        prepared = self._prepared(part, angle)
+        if prepared is None:
+            return None
+        P, C, Q, win = prepared
         if C.count == 0:
             return None
-        Q = parallelograms(P, self.E, tol)
         if win is not None:
-            keep = np.all(Q.hi >= lo, axis=1) & np.all(Q.lo <= hi, axis=1)
-            Q = Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
+            lo, hi = win
         order = np.argsort(np.minimum(C.a[:, 0], C.b[:, 0]), kind="stable")
         C = C.take(order)
         minx = np.minimum(C.a[:, 0], C.b[:, 0])
