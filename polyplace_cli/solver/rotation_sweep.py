@@ -63,6 +63,8 @@ class ContactSweep:
         den = self.Q[:, :, None, :].repeat(2, axis=2)
         self._den = np.concatenate([np.array([[0, 0, 1.0], [0, 0, 1.0]]), den.reshape(-1, 3)])
         self._scaleQ = np.abs(self.Q).sum(-1).max() if K else 1.0
+        self._P2 = np.ascontiguousarray(self.P.reshape(-1, 3))
+        self._Q2 = np.ascontiguousarray(self.Q.reshape(-1, 3))
         self.slab_count = 0
         self.quartics = 0
         # roots of the crossing of two bound curves, by the pair of their keys (sorted codes, NaN-padded rows)
@@ -168,8 +170,9 @@ class ContactSweep:
         """Blocked intervals at many angles: ``(blocking, lam, mu, lkey, ukey)``, each ``(T, K)``."""
         thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
         cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)])  # (3, T)
-        Pv = np.einsum("kqc,ct->tkq", self.P, cs1)
-        Qv = np.einsum("kqc,ct->tkq", self.Q, cs1)
+        K = self.K
+        Pv = (self._P2 @ cs1).reshape(K, 4, -1).transpose(2, 0, 1)  # (T, K, 4)
+        Qv = (self._Q2 @ cs1).reshape(K, 4, -1).transpose(2, 0, 1)
         Dv = (self.D @ cs1).T  # (T, K)
         sg = np.sign(Dv)
         a = sg[..., None] * Qv
