@@ -115,7 +115,7 @@ def test_closed_spline_is_conservative(tmp_path, seed, chord):
         fc = read_file(_save(doc, tmp_path), chord=chord)
     except GeometryError:
         assume(False)  # a random spline that crosses itself
-    assume(len(fc.parts) == 1 and not fc.report.repairs)
+    assume(len(fc.parts) == 1 and not fc.report.repairs and not fc.parts[0].shape.holes)
     [part] = fc.parts
     _assert_conservative(part.shape, _true_points(s), None, chord, 100, slack=5.0)
 

@@ -378,7 +378,10 @@ def _spline(s: EntitySpec):
     except Exception as err:  # noqa: BLE001
         raise Unsupported(f"invalid spline ({err})") from None
     p = SplinePiece(tool)
-    closed = bool(int(s.get("flags", 0)) & 1) or bool(np.allclose(p.start, p.end, rtol=0, atol=0))
+    size = max(1e-300, float(np.ptp(np.asarray([(q[0], q[1]) for q in tool.control_points]), axis=0).max()))
+    closed = bool(int(s.get("flags", 0)) & 1) or bool(np.hypot(*(p.start - p.end)) <= 1e-9 * size)
+    if closed:
+        p.end = p.start.copy()
     return [p], closed
 
 
