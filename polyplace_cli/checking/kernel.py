@@ -178,7 +178,7 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
     tree = shapely.STRtree(geoms)
     overlapping: set[tuple[int, int]] = set()
     ij = _pairs(tree, geoms, "intersects")
-    res.pairs_tested = int(ij.shape[1])
+    n_meeting = res.pairs_tested = int(ij.shape[1])
     if ij.shape[1]:
         i, j = ij
         d, ar, wh = overlap_depths(geoms[i], geoms[j])
@@ -199,10 +199,8 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
                 add(ProblemKind.PART_IN_PART, (refs[fi[k]], refs[fj[k]]), d[k], wh[k], ar[k],
                     "one part lies in a hole of the other, and part-in-part is off")
 
-    # least gap: each part's nearest neighbour
     if n > 1:
-        near, dist = tree.query_nearest(geoms, exclusive=True, return_distance=True, all_matches=False)
-        res.least_gap = float(dist.min()) if len(dist) else None
+        res.least_gap = _least_gap(tree, geoms, touching=n_meeting > 0, spacing=spacing)
     if spacing > tol and n > 1:
         limit = spacing - tol
         ij = _pairs(tree, geoms, "dwithin", limit)
@@ -264,6 +262,23 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
                 add(ProblemKind.MARGIN, (refs[k],), mdist[k], shapely.Point(*pa),
                     detail=f"{mdist[k]:.6g} from the sheet's edge or a hole < margin {margin:.6g}")
     return res
+
+
+def _least_gap(tree: shapely.STRtree, geoms, *, touching: bool, spacing: float) -> float:
+    """The least distance between two parts: 0 when some meet; else the least distance among
+    pairs within the spacing plus 5 % of a typical part's size, which is the least of all
+    when there is such a pair (the index's nearest-neighbour search, slow on parts that
+    crowd each other, only when there is none)."""
+    if touching:
+        return 0.0
+    b = shapely.bounds(geoms)
+    size = float(np.median(np.maximum(b[:, 2] - b[:, 0], b[:, 3] - b[:, 1])))
+    reach = max(spacing, 0.0) + 0.05 * size
+    ij = _pairs(tree, geoms, "dwithin", reach)
+    if ij.shape[1]:
+        return float(shapely.distance(geoms[ij[0]], geoms[ij[1]]).min())
+    _near, dist = tree.query_nearest(geoms, exclusive=True, return_distance=True, all_matches=False)
+    return float(dist.min())
 
 
 def _chunks(lines, size: int = 32) -> np.ndarray:
