@@ -81,27 +81,43 @@ def tight_layout(n: int) -> dict:
             "unplaced": [], "stats": {}}
 
 
+def washer_layout(n: int) -> dict:
+    """``n`` washers (r 12, a hole of r 6, both circles flattened by the reader) touching in a grid."""
+    cols = max(1, int(math.sqrt(n)))
+    pls = [_pl("washer", k + 1, 12 + 24 * (k % cols), 12 + 24 * (k // cols), 0.0) for k in range(n)]
+    w, h = 24 * cols, 24 * math.ceil(n / cols)
+    return {"format": "polyplace.layout", "version": 1, "units": "mm",
+            "options": {"spacing": 0.0, "margin": 0.0, "part_in_part": True},
+            "sheets": [{"index": 1, "source": f"{w:g}x{h:g}", "bounds": [0, 0, w, h], "placements": pls}],
+            "unplaced": [], "stats": {}}
+
+
 def with_defects(data: dict) -> dict:
     """Three defects: a part moved 1e-3 of its size into a neighbour, one pushed over the
     bottom edge, one whose matrix disagrees with its x."""
     d = json.loads(json.dumps(data))
     pls = d["sheets"][0]["placements"]
-    mid = 2 * (3 * (len(pls) // 12))  # the first square of a cell of squares, mid-sheet
+    mid = 2 * (3 * (len(pls) // 12)) if pls[0]["part"] != "washer" else len(pls) // 2
     pls[mid]["matrix"][0][2] += 1e-3 * S  # overlap (and a matrix problem)
     pls[0]["y"] -= 1e-3 * S
     pls[0]["matrix"][1][2] -= 1e-3 * S  # outside
     return d
 
 
-def bench_layouts(sizes=SIZES) -> list[dict]:
+def bench_layouts(sizes=SIZES, washers=(1_000, 10_000)) -> list[dict]:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         base = Path(tmp)
         (base / "parts").mkdir()
         _dxf(base / "parts" / "square.dxf", [(0, 0), (S, 0), (S, S), (0, S)])
         _dxf(base / "parts" / "triangle.dxf", [(0, 0), (S, 0), (S, S)])
-        for n in sizes:
-            data = tight_layout(n)
+        doc = ezdxf.new("R2000")
+        doc.header["$INSUNITS"] = 4
+        doc.modelspace().add_circle((0, 0), 12)
+        doc.modelspace().add_circle((0, 0), 6)
+        doc.saveas(base / "parts" / "washer.dxf")
+        for family, n in [("polygons", n) for n in sizes] + [("washers", n) for n in washers]:
+            data = tight_layout(n) if family == "polygons" else washer_layout(n)
             path = base / f"layout-{n}.json"
             path.write_text(json.dumps(data))
             bad = base / f"layout-{n}-bad.json"
@@ -115,7 +131,7 @@ def bench_layouts(sizes=SIZES) -> list[dict]:
             t = time.perf_counter()
             brep = check_layout(bad)
             tb = time.perf_counter() - t
-            rows.append({"parts": rep.parts, "pairs": rep.pairs_tested, "seconds": min(times),
+            rows.append({"family": family, "parts": rep.parts, "pairs": rep.pairs_tested, "seconds": min(times),
                          "problems": len(rep.problems), "defect_seconds": tb,
                          "defects_found": dict((k, v) for k, v in brep.counts.items() if v)})
             print(rows[-1], flush=True)
@@ -169,13 +185,15 @@ def section(rows, pairs) -> str:
              f"Python {platform.python_version()} ({time.strftime('%Y-%m-%d', time.gmtime())}).", "",
              "`check_layout` from layout.json on disk (read, rebuild every placement from its DXF file and "
              "matrix, every check), tight layouts where every part touches its neighbours; best of 2-3 runs. "
+             "Polygons: squares and triangles (4 and 3 vertices), turned and mirrored; washers: two DXF "
+             "circles each, read as conservative polygons of about 100 vertices in all (61 outside, 42 in the hole). "
              "The same layout with three injected defects (a part moved 1e-3 of its size into a neighbour by its "
              "matrix only, a part pushed 1e-3 of its size over the sheet edge); found: problems by kind:", "",
-             "| parts | close pairs tested | seconds | problems (clean) | seconds (defects) | found |",
-             "|---:|---:|---:|---:|---:|---|"]
+             "| parts | count | pairs touching, examined | seconds | problems (clean) | seconds (defects) | found |",
+             "|---|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         found = ", ".join(f"{v} {k}" for k, v in r["defects_found"].items())
-        lines.append(f"| {r['parts']:,} | {r['pairs']:,} | {r['seconds']:.3f} | {r['problems']} | "
+        lines.append(f"| {r['family']} | {r['parts']:,} | {r['pairs']:,} | {r['seconds']:.3f} | {r['problems']} | "
                      f"{r['defect_seconds']:.3f} | {found} |")
     if pairs:
         p = pairs
@@ -219,9 +237,10 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--pairs", type=int, default=20_000)
     ap.add_argument("--sizes", type=int, nargs="*", default=list(SIZES))
+    ap.add_argument("--washers", type=int, nargs="*", default=[1_000, 10_000])
     ap.add_argument("--no-write", action="store_true")
     a = ap.parse_args(argv)
-    rows = bench_layouts(a.sizes)
+    rows = bench_layouts(a.sizes, a.washers)
     pairs = bench_pairs(a.pairs) if a.pairs else None
     text = section(rows, pairs)
     print(text)
