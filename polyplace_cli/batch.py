@@ -427,17 +427,43 @@ def run_batch(
     return report
 
 
+#: the worker processes' view of which jobs they started (set by ``_init_worker``)
+_STARTED = None
+
+
+def _init_worker(started) -> None:
+    global _STARTED
+    _STARTED = started
+
+
+def _execute_tracked(task: Task) -> JobResult:
+    """:func:`execute`, noting in shared memory that this job started, so that
+    a process death is blamed on the job that was running, not on the queue."""
+    _STARTED[task.index] = 1
+    return execute(task)
+
+
 def _run_local(tasks: list[Task], workers: int, finish: Callable[[JobResult], None]) -> None:
-    """One job per process; a pool whose worker died is replaced and its jobs rerun."""
+    """One job per process; a pool whose worker died is replaced and its unfinished jobs rerun.
+
+    Only a job that had started when its pool broke counts an attempt; after
+    ``ATTEMPTS`` of them it is an ERROR, and the jobs queued behind it still run.
+    """
+    import multiprocessing
+
+    context = multiprocessing.get_context()
+    started = context.Array("b", max(t.index for t in tasks) + 1, lock=False)
     attempts = {t.index: 0 for t in tasks}
     pending = list(tasks)
     while pending:
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)))
+        for t in pending:
+            started[t.index] = 0
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context,
+                                   initializer=_init_worker, initargs=(started,))
         futures: dict[Future, Task] = {}
         try:
             for t in pending:
-                attempts[t.index] += 1
-                futures[pool.submit(execute, t)] = t
+                futures[pool.submit(_execute_tracked, t)] = t
             pending = []
             remaining = set(futures)
             while remaining:
@@ -447,6 +473,7 @@ def _run_local(tasks: list[Task], workers: int, finish: Callable[[JobResult], No
                     try:
                         result = f.result()
                     except BrokenProcessPool:
+                        attempts[t.index] += started[t.index]
                         if attempts[t.index] >= ATTEMPTS:
                             finish(JobResult(t.index, t.name, str(t.job.path), Status.ERROR,
                                              message=f"its worker process died {ATTEMPTS} times",
@@ -454,7 +481,7 @@ def _run_local(tasks: list[Task], workers: int, finish: Callable[[JobResult], No
                         else:
                             pending.append(t)
                         continue
-                    result.attempts = attempts[t.index]
+                    result.attempts = attempts[t.index] + 1
                     finish(result)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)

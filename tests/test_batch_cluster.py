@@ -253,17 +253,54 @@ def test_a_local_worker_killed_mid_job_costs_only_time(local_run, jobs, tmp_path
     killed: list[int] = []
     # the pool's processes are forked: they share our command line (a Dask nanny's is different)
     watcher = _kill_when_running(lambda: [c.pid for c in me.children() if c.cmdline() == me.cmdline()], 0.3, killed)
-    some = [j for j in jobs if j.stem in ("long", "strip")]
-    report = run_batch(some, tmp_path / "out", workers=2)
+    long = [j for j in jobs if j.stem == "long"]
+    report = run_batch(long, tmp_path / "out", workers=1)
     watcher.join()
     assert killed, "a worker process was killed"
-    rerun = [r for r in report.results if r.attempts >= 2]
-    assert rerun, "some job ran again"
-    assert not any(r.worker.endswith(f":{killed[0]}") for r in rerun)
+    (result,) = report.results
+    assert result.status is Status.OK and result.attempts == 2, "the job ran again, once"
+    assert not result.worker.endswith(f":{killed[0]}")
     got = tree(tmp_path / "out")
     assert {k: v for k, v in got.items() if k != BATCH_FILE} == \
-        {k: v for k, v in tree(out).items() if k.split("/")[0] in ("long", "strip")}, "a rerun writes the same bytes"
+        {k: v for k, v in tree(out).items() if k.startswith("long/")}, "the rerun wrote the same bytes"
 
+
+def test_jobs_queued_behind_a_dying_job_are_not_blamed(jobs, tmp_path, monkeypatch):
+    """Regression: every unfinished job counted an attempt when a pool broke, so
+    a job that kills its worker each time took the jobs queued behind it down too."""
+    import polyplace_cli.batch as batch
+
+    monkeypatch.setattr(batch, "ATTEMPTS", 2)
+    psutil = pytest.importorskip("psutil")
+    me = psutil.Process()
+    stop = threading.Event()
+
+    def killer():  # kill the first two pool processes once each has run 0.3 s
+        seen: dict[int, float] = {}
+        killed = 0
+        while killed < 2 and not stop.is_set():
+            for c in me.children():
+                if c.cmdline() == me.cmdline():
+                    first = seen.setdefault(c.pid, time.monotonic())
+                    if time.monotonic() - first > 0.3 and c.is_running():
+                        try:
+                            os.kill(c.pid, signal.SIGKILL)
+                            killed += 1
+                        except ProcessLookupError:
+                            pass
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=killer, daemon=True)
+    thread.start()
+    long = [j for j in jobs if j.stem == "long"]
+    try:
+        report = run_batch(long * 3, tmp_path / "out", workers=1)
+    finally:
+        stop.set()
+        thread.join()
+    # one worker, jobs in order: the first job dies twice (ERROR); the two queued behind it still run
+    assert [r.status for r in report.results] == [Status.ERROR, Status.OK, Status.OK]
+    assert [r.attempts for r in report.results] == [2, 1, 1]
 
 # --------------------------------------------------------------------------- Dask
 
