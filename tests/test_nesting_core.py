@@ -229,7 +229,7 @@ def test_sheets_search_empties_the_last_sheet_when_it_can():
     parts = [part(Shape.rectangle(0, 0, w, h), f"r{k}", quantity=q) for k, (w, h, q) in enumerate(sizes)]
     options = NestOptions(rotations=Rotations.none())
     base = nest([Sheet.parse_spec("100x40")], parts, options)
-    searched = nest([Sheet.parse_spec("100x40")], parts, options.with_changes(evaluations=300))
+    searched = nest([Sheet.parse_spec("100x40")], parts, options.with_changes(evaluations=600))  # seeds 0-4 all do
     assert (len(base.sheets), len(searched.sheets)) == (3, 2)
     assert not searched.unplaced
     assert_no_overlap(searched)

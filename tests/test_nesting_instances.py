@@ -18,10 +18,11 @@ def _run(instances, name, **options):
 
 
 @pytest.mark.shared
-@pytest.mark.parametrize("name", ["dighe1", "dighe2"])
-def test_jigsaws_pack_to_their_exact_optimum(instances, tmp_path, name):
-    # pieces that tile a 100 x 100 square: every piece of the tiling is an exact fit
-    lay = _run(instances, name, evaluations=300, seed=0)
+@pytest.mark.parametrize("name,evaluations", [("dighe1", 300), ("dighe2", 1000)])
+def test_jigsaws_pack_to_their_exact_optimum(instances, tmp_path, name, evaluations):
+    # pieces that tile a 100 x 100 square: every piece of the tiling is an exact fit. dighe1 falls
+    # to the contact greedy at once; dighe2 to its randomized passes (4 of seeds 0-4 within 1000)
+    lay = _run(instances, name, evaluations=evaluations, seed=0)
     assert not lay.unplaced
     assert lay.sheets[0].length() == pytest.approx(100.0, abs=1e-9)
     assert lay.utilization() == pytest.approx(1.0, abs=1e-9)

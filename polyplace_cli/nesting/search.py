@@ -35,12 +35,13 @@ __all__ = ["Progress", "Search", "score"]
 
 #: share of order moves; the rest compact the best layout
 ORDER_SHARE = 0.5
-#: share of randomized contact-greedy passes, where one is cheap (GREEDY_COST); taken out of ORDER_SHARE
-GRASP_SHARE = 0.2
+#: share of the search's evaluations that randomized contact-greedy passes may take, where one is
+#: cheap (GREEDY_COST)
+GRASP_SHARE = 0.5
 #: how much the contact of each candidate is randomly boosted in those passes (0.3: up to 30 %)
 GRASP_NOISE = 0.3
 #: the contact greedy starts the search when it costs at most this many evaluations
-GREEDY_COST = 2000
+GREEDY_COST = 500
 #: the search ends after this many moves in a row that asked the solver nothing
 IDLE_MOVES = 200
 #: strip score: break ties of the length by the parts' mean far edge
@@ -365,12 +366,14 @@ class Search:
                 if not less(current_score, s, self.tol):
                     current, current_score = g, s
             idle = 0
+            search_start = self.budget.count
             while not self.budget.exhausted():
                 before = self.budget.count
                 if idle > IDLE_MOVES:
                     break  # nothing left to try (one item, one orientation, nothing to compact)
                 r = self.rng.random()
-                if cheap_greedy and r < GRASP_SHARE:
+                grasp_spent = self.stats.get("grasp", [0, 0, 0])[2]
+                if cheap_greedy and grasp_spent <= GRASP_SHARE * (self.budget.count - search_start) and r < 0.5:
                     # a randomized contact greedy (GRASP): exact fits are found by it (dighe2)
                     kind = "grasp"
                     g = self.contact_greedy(current.genome, n_types, noise=GRASP_NOISE)
