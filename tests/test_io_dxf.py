@@ -97,7 +97,7 @@ def test_small_gap_in_a_long_chain_is_closed(tmp_path):
 def test_only_open_pieces_is_an_input_error(tmp_path):
     doc, msp = new()
     msp.add_line((0, 0), (10, 0))
-    with pytest.raises(InputError, match="no closed contour"):
+    with pytest.raises(GeometryError, match=r"no closed contour found.*open chain of 1 piece\(s\) \(LINE #.* from \(0, 0\) to \(10, 0\)"):
         read_parts(save(doc, tmp_path / "line.dxf"))
 
 

@@ -38,7 +38,7 @@ CASES = [
     ok("dns_OneSquare.svg", 1, 0, 120.9999041),
     # a DeepNestSharp nest export: the plate on its own layer is left out as a sheet frame
     ok("dns_ReadMeExampleSmall.dxf", 15, 18, 67110.50102),
-    bad("dns_TopsNestVert.dxf", InputError, r"no closed contour found; left out: 1 open chain"),
+    bad("dns_TopsNestVert.dxf", GeometryError, r"no closed contour found; left out: 1 open chain.* from \("),
     ok("dns__1.dxf", 1, 1, 2185.840535),
     ok("dns_svg_18.svg", 1, 0, 254.0042529),
     # one part with 29 holes (the 30 polygons nest)
@@ -73,7 +73,7 @@ CASES = [
     bad("smartie_name_sign.svg", GeometryError, r"<path> #19 crosses <path> #17 at \(65\.5222, 0\.185304\)"),
     # every contour is drawn twice: read once (the manifest found two parts)
     ok("smartie_sorted_smarties_cover.dxf", 1, 8, 68688),
-    bad("thibauts_spline.dxf", InputError, r"no closed contour found; left out: 1 open chain"),
+    bad("thibauts_spline.dxf", GeometryError, r"no closed contour found; left out: 1 open chain.*SPLINE #"),
 ]
 
 

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import InputError
+from ..errors import GeometryError, InputError
 from ..geometry import Shape
 from ..model import Part, Sheet, SheetKind
 from .contours import Region, assemble, regions_with_area
@@ -69,6 +69,10 @@ def contents_of(drawing: Drawing, *, role: str = "parts", target_units: str | No
     regions = assemble(drawing.curves, tol=tol, gap=gap, where=where, report=report, role=role,
                        frame=sheet_frame)
     if not regions:
+        chains = [w for w in report.warnings if "left out an open chain" in w]
+        if chains:  # a contour that cannot be closed: say where it is open
+            raise GeometryError(f"{where}: no closed contour found; {_skipped_summary(report)}; "
+                                f"{chains[0].split(': ', 1)[-1]}")
         raise InputError(f"{where}: no closed contour found; {_skipped_summary(report)}")
     regions_with_area(drawing.curves, regions, tol=min(tol / 8.0, 2e-6 * extent) if extent > 0 else tol / 8.0, gap=gap, where=where, role=role,
                       frame=sheet_frame)
