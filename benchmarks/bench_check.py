@@ -182,7 +182,8 @@ def bench_pairs(n: int, seed: int = 6, workers: int = 2) -> dict:
 def section(rows, pairs) -> str:
     lines = ["## Checking", "",
              f"`python benchmarks/bench_check.py` on {platform.machine()} with {os.cpu_count()} cores, "
-             f"Python {platform.python_version()} ({time.strftime('%Y-%m-%d', time.gmtime())}).", "",
+             f"Python {platform.python_version()} ({time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, "
+             f"load average {os.getloadavg()[0]:.1f} at the end: other work shared the machine).", "",
              "`check_layout` from layout.json on disk (read, rebuild every placement from its DXF file and "
              "matrix, every check), tight layouts where every part touches its neighbours; best of 2-3 runs. "
              "Polygons: squares and triangles (4 and 3 vertices), turned and mirrored; washers: two DXF "

@@ -241,6 +241,14 @@ def test_cli_reports_problems_exit_1(tmp_path, parts_dir):
     assert "overlap" in out and "square #23" in out and "1 problem(s): 1 overlap" in out
 
 
+def test_cli_unreadable_part_file_exits_2(tmp_path, parts_dir):
+    (parts_dir / "broken.dxf").write_text("0\nSECTION\n2\nENTITIES\n0\nLWPOLYLINE\n")
+    data = layout([sheet("100x60", (0, 0, 100, 60), [placement("broken", "parts/broken.dxf", 1, 0, 0)])])
+    res = runner.invoke(app, ["check", str(save(tmp_path, data))])
+    assert res.exit_code == 2, res.output
+    assert "broken.dxf" in res.stderr and "Traceback" not in res.output
+
+
 @pytest.mark.parametrize("content, needle", [
     pytest.param(None, "no such file", id="missing file"),
     pytest.param("{not json", "not valid JSON", id="bad JSON"),
