@@ -33,6 +33,7 @@ import numpy as np
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from .feasibility import AllowedRegion
+from .fixed import FixedAngleSolver
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_slice import assemble_slice
 from .rotation_sweep import ContactSweep, faces_of_contact
@@ -411,40 +412,47 @@ class _Best:
         return self.vertex
 
 
-def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData]) -> np.ndarray:
-    """A lower bound of the placed part's max x over every placement of each contact.
+def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi: float,
+                  atol: float, samples: int = 33) -> np.ndarray:
+    """A lower bound of the placed part's max x over every placement of each contact (inf: none).
 
     With ``M(θ) = max_j (R_θ I_j)_x``: a vertex–edge contact places the part's
     max x at ``(A + ξ(B − A))_x + M(θ) − (R_θ I_J)_x``, an edge–vertex contact
     at ``E_S,x + M(θ) − (R_θ P)_x`` for P on the part edge (linear in P, so
-    least at an end). ``h_J = min_θ (M(θ) − (R_θ I_J)_x)`` is sampled finely
-    and lowered by its Lipschitz slack.
+    least at an end). ``min_θ (M(θ) − (R_θ P)_x)`` over the contact's arc is
+    sampled and lowered by its Lipschitz slack (``max_j |I_j − P|`` times half
+    the step).
     """
     pts = builder.P.points
     outer = builder.part.outer
-    th = np.linspace(0, 2 * math.pi, 721)[:-1]
-    c, s = np.cos(th)[:, None], np.sin(th)[:, None]
-    M = (c * outer[None, :, 0] - s * outer[None, :, 1]).max(axis=1)  # (T,)
-    xj = c * pts[None, :, 0] - s * pts[None, :, 1]  # (T, V)
     reach = np.hypot(*(outer[None, :, :] - pts[:, None, :]).transpose(2, 0, 1)).max(axis=1)
-    h = (M[:, None] - xj).min(axis=0) - reach * (math.pi / 720) - 1e-12
-    out = np.empty(len(contacts))
+    out = np.full(len(contacts), np.inf)
     for i, cd in enumerate(contacts):
-        if cd.contact.kind.value == "vertex-edge":
-            out[i] = cd.x_lower + h[cd.part_vertex]
-        else:
-            out[i] = cd.x_lower + min(h[cd.part_vertex], h[builder.P.next[cd.part_vertex]])
+        arcs = [(a, b) for a, b in cd.arcs(lo, hi, atol) if b > a + atol]
+        if not arcs:
+            continue
+        ends = [cd.part_vertex] if cd.contact.kind.value == "vertex-edge" else [cd.part_vertex, int(builder.P.next[cd.part_vertex])]
+        best = np.inf
+        for a, b in arcs:
+            th = np.linspace(a, b, samples)
+            c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+            M = (c * outer[None, :, 0] - s * outer[None, :, 1]).max(axis=1)
+            for v in ends:
+                g = M - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1])
+                best = min(best, float(g.min()) - reach[v] * 0.5 * (b - a) / (samples - 1) - 1e-12)
+        out[i] = cd.x_lower + best
     return out
 
 
 def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
-                         angle_range: tuple[float, float] = FULL_TURN) -> FreeVertex | None:
+                         angle_range: tuple[float, float] = FULL_TURN, seed_angles: int = 16) -> FreeVertex | None:
     """The feasible placement minimizing the placed part's max x, then max y, over all angles.
 
     Candidates are the free triple contacts, the corners of every face at the
     ends of its angle range, and the least objective along each bounding curve.
-    Contacts are swept in order of a lower bound of the objective and the
-    search stops once no later contact can beat the best feasible candidate.
+    The fixed-angle bottom-left at ``seed_angles`` angles gives a first
+    feasible incumbent; contacts are then swept in order of a lower bound of
+    the objective and the search stops once no later contact can beat it.
     """
     lo, hi = float(angle_range[0]), float(angle_range[1])
     hi = min(hi, lo + 2 * math.pi)
@@ -452,13 +460,19 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     contacts = builder.contacts()
     if not contacts:
         return None
-    bounds = _lower_bounds(builder, contacts)
+    bounds = _lower_bounds(builder, contacts, lo, hi, tol.angle)
     order = np.argsort(bounds, kind="stable")
     allowed = AllowedRegion(obstacles, tol)
     best = _Best(part, tol, allowed)
+    if seed_angles:
+        solver = FixedAngleSolver(obstacles, tol)
+        for theta in np.linspace(lo, hi, seed_angles, endpoint=hi - lo < 2 * math.pi - tol.angle):
+            v = solver.bottom_left(part, float(theta))
+            if v is not None:
+                best.offer(float(theta), v.x, v.y, v.contacts, False)
     stats = {"contacts_swept": 0, "pairs": 0, "slabs": 0, "quartics": 0}
     for i in order:
-        if best.best is not None and bounds[i] > best.best[0] + best.xtol:
+        if not np.isfinite(bounds[i]) or (best.best is not None and bounds[i] > best.best[0] + best.xtol):
             break
         faces, verts = _sweep_contact(builder, contacts[i], lo, hi, tol, stats)
         best.consider_faces(faces, allowed)
