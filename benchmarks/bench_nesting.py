@@ -116,7 +116,7 @@ def nfp_blf(path: Path) -> dict:
 
 
 def sparrow(path: Path, seconds: float, seed: int = 0) -> dict:
-    out, why = peer([str(ANCHORS / "run_spyrrow.py"), str(path), "--time", str(seconds), "--seed", str(seed),
+    out, why = peer([str(ANCHORS / "run_spyrrow.py"), str(path), "--time", str(int(seconds)) if float(seconds).is_integer() else str(seconds), "--seed", str(seed),
                      "--workers", "2"], seconds * 3 + 120)
     if out is None:
         return {"error": why}
@@ -150,6 +150,7 @@ def main(argv=None) -> int:
         return profile(a.profile, a.time_limit[0] if a.time_limit else 10.0)
 
     rows, search_rows = [], []
+    a.load_start = os.getloadavg()[0]
     for path in instance_files(a.instances):
         name = path.stem if path.parent == INSTANCES else f"bins/{path.stem}"
         strip = path.parent == INSTANCES
@@ -171,6 +172,7 @@ def main(argv=None) -> int:
             search_rows.append((name, T, lay_t, secs_t, ok_t, sp))
             print(f"{name:12s} {T:g} s: ours {pct(density(lay_t))} {describe(lay_t)} ({lay_t.evaluations} evaluations, "
                   f"{secs_t:.1f} s) check={ok_t} | sparrow {pct(sp.get('density'))} {sp.get('error', '')}", flush=True)
+    a.load_end = os.getloadavg()[0]
     if a.write:
         write_section(rows, search_rows, a)
     return 0
@@ -179,7 +181,9 @@ def main(argv=None) -> int:
 def write_section(rows, search_rows, a) -> None:
     lines = ["## Nesting", "",
              f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on this machine "
-             f"({os.cpu_count()} cores), polyplace and the peers in the same run:", "",
+             f"({os.cpu_count()} cores; load average {a.load_start:.1f} at the start, {a.load_end:.1f} at the "
+             "end: other work shared the machine), polyplace and the peers in the same run, one after the other:",
+             "",
              "    python benchmarks/bench_nesting.py " + " ".join(a.instances)
              + (" --time-limit " + " ".join(f"{t:g}" for t in a.time_limit) if a.time_limit else "") + " --write",
              "",
