@@ -15,7 +15,8 @@ The division of labour makes local and distributed runs write the same bytes:
 
 Exit codes (INTERFACE.md, extended to a batch): 0 when every job placed
 every part, 1 when some job left parts unplaced, 2 when some job's input was
-invalid (the others still run), 3 when some job hit an internal error.
+invalid (the others still run), 3 when some job hit an internal error, 130
+when the batch was interrupted.
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ __all__ = [
     "execute",
     "run_batch",
     "write_job_files",
+    "write_summary",
+    "default_workers",
     "BATCH_FILE",
     "ATTEMPTS",
 ]
