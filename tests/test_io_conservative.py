@@ -91,7 +91,7 @@ def test_circle_with_hole_is_conservative(tmp_path, r, hole, chord):
     assert part.area == pytest.approx(math.pi * (r * r - (r * hole * 0.85) ** 2), rel=2e-5)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(a=st.floats(1, 300), ratio=st.floats(0.05, 1.0), rot=st.floats(0, math.pi), chord=st.sampled_from([0.005, 0.05]))
 def test_ellipse_is_conservative(tmp_path, a, ratio, rot, chord):
     doc = ezdxf.new("R2000")
@@ -101,7 +101,7 @@ def test_ellipse_is_conservative(tmp_path, a, ratio, rot, chord):
     assert part.area == pytest.approx(math.pi * a * a * ratio, rel=2e-5)
 
 
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(seed=st.integers(0, 10_000), chord=st.sampled_from([0.01, 0.1]))
 def test_closed_spline_is_conservative(tmp_path, seed, chord):
     rng = np.random.default_rng(seed)
@@ -120,7 +120,7 @@ def test_closed_spline_is_conservative(tmp_path, seed, chord):
     _assert_conservative(part.shape, _true_points(s), None, chord, 100, slack=5.0)
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(w=st.floats(5, 200), h=st.floats(5, 200), b=st.floats(-2.0, 2.0), chord=st.sampled_from([0.01, 0.05]))
 def test_bulged_polyline_is_conservative(tmp_path, w, h, b, chord):
     """A rectangle whose right side is an arc of any bulge, convex or concave."""

@@ -246,6 +246,16 @@ def test_sheet_frame_on_its_own_layer_is_left_out(tmp_path):
     assert len(sheet.shape.holes) == 2
 
 
+def test_frame_with_defects_of_its_layer_goes_with_it(tmp_path):
+    doc, msp = new()
+    rect(msp, 0, 0, 600, 400, layer="SHEET")
+    msp.add_circle((450, 250), 30, dxfattribs={"layer": "SHEET"})
+    rect(msp, 10, 10, 50, 50, layer="CUT")
+    msp.add_circle((100, 100), 20, dxfattribs={"layer": "CUT"})
+    fc = read_file(save(doc, tmp_path / "result.dxf"))
+    assert len(fc.parts) == 2 and any("with 1 defect(s)" in w for w in fc.report.repairs)
+
+
 def test_sheets_largest_first_with_defects(tmp_path):
     doc, msp = new()
     rect(msp, 0, 0, 100, 100)

@@ -382,26 +382,36 @@ class _Assembler:
         return r.labels[0] if len(r.labels) == 1 else f"the contour of {', '.join(r.labels[:3])}"
 
     def _drop_frame(self, rings: list[_Ring]) -> list[_Ring]:
-        """A rectangle drawn around every other contour, in a layer/colour of its own, is a sheet frame."""
+        """A rectangle drawn around every other contour, in a layer/colour of its own, is a sheet frame.
+
+        Contours of the frame's layer or colour directly inside it (defects
+        drawn with the sheet) go with it; the rest must be parts that share
+        a layer or colour among themselves.
+        """
         if self.frame == "keep" or len(rings) < 2:
             return rings
         top = [i for i, r in enumerate(rings) if r.depth == 0]
         if len(top) != 1:
             return rings
-        f = rings[top[0]]
+        fi = top[0]
+        f = rings[fi]
         rect = f.poly.minimum_rotated_rectangle
         if abs(rect.area - f.poly.area) > 1e-6 * f.poly.area or len(shapely.simplify(f.poly, 0).exterior.coords) != 5:
             return rings
-        others = [r.group for r in rings if r is not f]
-        if f.group in others or len(set(others)) == len(others):
+        mine = [k for k, r in enumerate(rings) if r is not f and r.group == f.group]
+        if any(rings[k].parent != fi or any(r.parent == k for r in rings) for k in mine):
+            return rings
+        others = [r.group for k, r in enumerate(rings) if r is not f and k not in mine]
+        if not others or len(set(others)) == len(others):
             return rings  # the frame must stand apart from parts that share a layer or colour
         b = f.poly.bounds
+        kind = "layer" if self.where.lower().endswith(".dxf") else "colour"
         self.report.repair(f"{self.where}: left out {f.labels[0]}, a {b[2] - b[0]:.6g} x {b[3] - b[1]:.6g} "
-                           f"rectangle drawn around all {len(rings) - 1} other contours in its own "
-                           f"{'layer' if self.where.lower().endswith('.dxf') else 'colour'} ({f.group or 'none'}): "
-                           f"read as a sheet frame, not a part (sheet_frame='keep' keeps it)")
-        self.report.skip("sheet frame", "rectangle around all parts")
-        keep = [r for r in rings if r is not f]
+                           f"rectangle drawn around all {len(others)} other contours in its own {kind} "
+                           f"({f.group or 'none'}){f' with {len(mine)} defect(s)' if mine else ''}: read as a "
+                           f"sheet frame, not a part (sheet_frame='keep' keeps it)")
+        self.report.skip("sheet frame", "rectangle around all parts", 1 + len(mine))
+        keep = [r for k, r in enumerate(rings) if r is not f and k not in mine]
         return self._nest([_Ring(r.poly, r.labels, r.specs, r.curved, r.group, r.fallback, exact=r.exact)
                            for r in keep])
 
