@@ -605,6 +605,8 @@ def _sheet(c: _Checker, at: tuple, table: dict, folder: Path) -> SheetSpec:
         if count is not None:
             raise c.fail((*at, "count"), f"the source {source!r} already says {copies} copies")
         count = copies
+    if not _folder_files(file):
+        raise c.fail((*at, "source"), f"the folder {source!r} holds no {' or '.join(PART_SUFFIXES)} file")
     return SheetSpec(source=source, path=file, count=count, line=line)
 
 

@@ -164,6 +164,8 @@ INVALID = [
                  id="strip spec zero"),
     pytest.param('[sheet]\nsource = "nope.dxf"\n[[parts]]\nsource = "parts"\n', 2, "sheet.source", "no such file",
                  id="missing sheet file"),
+    pytest.param('[[sheets]]\nsize = [1, 2]\n[[sheets]]\nsource = "empty"\n[[parts]]\nsource = "parts"\n', 4,
+                 "sheets[2].source", "holds no", id="empty sheet folder"),
     pytest.param('[sheet]\nsize = [1, 2]\n[[sheets]]\nsize = [1, 2]\n[[parts]]\nsource = "parts"\n', 3, "sheets",
                  "not both", id="sheet and sheets"),
     pytest.param('[sheet]\nsize = [1, 2]\n[[parts]]\nsource = "parts"\n[options]\nspacing = -1\n', 6,
