@@ -185,6 +185,9 @@ def test_strip_length(tmp_path, parts_dir):
     short = sheet("strip:10", (0, 0, 40, 10), pls, length=40.0)
     rep = check_layout(save(tmp_path, layout([short])))
     assert kinds(rep) == ["length"] and rep.problems[0].measure == pytest.approx(10.0)
+    long = sheet("strip:10", (0, 0, 60, 10), pls, length=60.0)  # claims more than it uses
+    rep = check_layout(save(tmp_path, layout([long])))
+    assert kinds(rep) == ["length"] and rep.problems[0].measure == pytest.approx(10.0)
     high = copy.deepcopy(good)
     high["placements"][2]["y"] = 0.5
     high["placements"][2]["matrix"][1][2] = 0.5
@@ -334,15 +337,16 @@ def test_instance_parts_on_a_strip(instances, tmp_path, name):
     src = str(instances / f"{name}.json")
     parts = read_parts(src, target_units="mm")
     cell = max(max(p.shape.bounds[2] - p.shape.bounds[0], p.shape.bounds[3] - p.shape.bounds[1]) for p in parts)
-    pls, k = [], 0
+    pls, k, length = [], 0, 0.0
     for p in parts:
         for c in range(1, p.quantity + 1):
             # turned a half about the file origin, then moved so its box starts at (k * cell, 0)
             x0, y0, x1, y1 = p.shape.bounds
             pls.append(placement(p.name, src, c, k * cell + x1, y1, 180.0))
+            length = max(length, k * cell + x1 - x0)
             k += 1
     height = cell
-    data = layout([sheet(f"strip:{height:.17g}", (0, 0, k * cell, height), pls, length=k * cell)])
+    data = layout([sheet(f"strip:{height:.17g}", (0, 0, length, height), pls, length=length)])
     rep = check_layout(data, base_dir=tmp_path)
     assert rep.ok, rep.problems[:3]
     assert rep.parts == len(pls)

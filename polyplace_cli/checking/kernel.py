@@ -237,13 +237,13 @@ def check_sheet(sheet: SheetRegion, parts: list[PlacedPart], *, spacing: float =
                     f"{d[0]:.6g} deep in a hole or defect of the sheet")
 
     if sheet.strip_length is not None:
-        xmax = float(shapely.bounds(geoms)[:, 2].max())
-        used = xmax - sheet.strip_xmin
-        if used > sheet.strip_length + tol:
-            k = int(np.argmax(shapely.bounds(geoms)[:, 2]))
-            add(ProblemKind.LENGTH, (refs[k],), used - sheet.strip_length,
-                shapely.Point(xmax, float(shapely.bounds(geoms)[k, 1])),
-                detail=f"placed geometry reaches length {used:.6g}, the layout says {sheet.strip_length:.6g}")
+        bounds = shapely.bounds(geoms)
+        k = int(np.argmax(bounds[:, 2]))
+        used = float(bounds[k, 2]) - sheet.strip_xmin
+        if abs(used - sheet.strip_length) > tol:
+            add(ProblemKind.LENGTH, (refs[k],), abs(used - sheet.strip_length),
+                shapely.Point(float(bounds[k, 2]), float(bounds[k, 1])),
+                detail=f"the placed geometry's length is {used:.6g}, the layout says {sheet.strip_length:.6g}")
 
     # margin: distance to the sheet's edges, holes and defects
     edges = np.asarray(shapely.get_parts(sheet.edges), dtype=object)

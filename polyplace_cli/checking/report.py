@@ -17,7 +17,7 @@ class ProblemKind(str, enum.Enum):
     OUTSIDE = "outside"  # a part beyond the sheet's edge
     IN_HOLE = "in_hole"  # a part in a hole or defect zone of the sheet
     MARGIN = "margin"  # a part closer to the sheet's edge, holes or defects than the margin
-    LENGTH = "length"  # strip: placed geometry beyond the length the layout reports
+    LENGTH = "length"  # strip: the placed geometry's length is not the length the layout reports
     MATRIX = "matrix"  # a matrix that disagrees with its x, y, angle_deg, mirrored and units
     INVALID = "invalid"  # a rebuilt part polygon that is not valid (self-crossing): nothing about it is proven
 
@@ -43,7 +43,7 @@ class Problem:
 
     ``measure`` is in layout units: the depth of an overlap or of the part
     beyond the sheet (see ``polyplace_cli.checking.kernel``), the distance
-    found for ``gap`` and ``margin``, the excess length for ``length``, the
+    found for ``gap`` and ``margin``, the length's error for ``length``, the
     largest displacement of a vertex for ``matrix``. ``area`` is the area of
     the overlap or of the part outside; ``where`` a point in it (sheet
     coordinates).

@@ -31,7 +31,7 @@ def check(
 
 _LEGEND = ("measure: depth (2·area/perimeter of the overlap, or of the part beyond the sheet or in its "
            "holes) for overlap, part_in_part, outside, in_hole; the distance found for gap and margin; "
-           "the excess for length; the displacement for matrix")
+           "the error for length; the displacement for matrix")
 
 
 def _fmt(v: float | None) -> str:
