@@ -262,7 +262,6 @@ class _Assembler:
         rings = []
         mids = shapely.points([pts[len(pts) // 2] if len(pts) > 2 else (pts[0] + pts[-1]) / 2
                                for _, pts, _ in flat])
-        ftree = None
         face_list = [f for f in getattr(faces, "geoms", []) if f.area > 0]
         for f in face_list:
             shell = Polygon(f.exterior)
@@ -275,7 +274,6 @@ class _Assembler:
                                [q for m in members for q in m[2]], members[0][0].group if members else "",
                                all(m[0].fallback for m in members) if members else False,
                                exact=_face_area(shell, arcs)))
-        del ftree
         leftovers = [g for coll in (cuts, dangles, invalid) for g in getattr(coll, "geoms", []) if g.length > 0]
         if leftovers:
             rings.extend(self._close_or_report(leftovers, flat, mids))
@@ -300,9 +298,13 @@ class _Assembler:
                                   and not self._other_ends_near(a, b, leftovers, chain)):
                 poly = Polygon(chain.coords)
                 if poly.is_valid and poly.area > self.gap * chain.length:
-                    self.report.repair(f"{self.where}: closed an open chain of {len(labels)} piece(s) "
-                                       f"({', '.join(labels[:3])}) across a gap of {gapw:.3g} from "
-                                       f"{_fmt(a)} to {_fmt(b)}")
+                    if gapw > 0:
+                        self.report.repair(f"{self.where}: closed an open chain of {len(labels)} piece(s) "
+                                           f"({', '.join(labels[:3])}) across a gap of {gapw:.3g} from "
+                                           f"{_fmt(a)} to {_fmt(b)}")
+                    else:
+                        self.report.warn(f"{self.where}: read a closed chain of {len(labels)} piece(s) "
+                                         f"({', '.join(labels[:3])}) that is not a face of the others, at {_fmt(a)}")
                     out.append(_Ring(poly, labels[:6], set().union(*(flat[i][0].specs for i in near)),
                                      [q for i in near for q in flat[i][2]],
                                      flat[near[0]][0].group if len(near) else ""))
