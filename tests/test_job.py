@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import pickle
 from dataclasses import fields
 from pathlib import Path
@@ -333,3 +334,25 @@ def test_reported_line_is_where_the_bad_value_was_written(jobdir, blanks, n_part
     with pytest.raises(JobError) as info:
         load_job(path)
     assert str(info.value).startswith(f"{path}:{expected}: parts[{bad_part + 1}].{key}: ")
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    job_dir=st.lists(st.sampled_from(["a", "b", "jobs"]), max_size=3),
+    part_dir=st.lists(st.sampled_from(["a", "parts", "lib"]), max_size=3),
+    out_dir=st.lists(st.sampled_from(["a", "out", "batch-out"]), max_size=3),
+)
+def test_labels_lead_from_the_output_folder_to_the_files(tmp_path, job_dir, part_dir, out_dir):
+    """Oracle: the file system. polyplace check resolves a layout's sources from its folder."""
+    root = tmp_path / "root"
+    folder = root.joinpath(*job_dir)
+    parts = root.joinpath(*part_dir)
+    parts.mkdir(parents=True, exist_ok=True)
+    folder.mkdir(parents=True, exist_ok=True)
+    (parts / "p.dxf").write_text("")
+    rel = Path(os.path.relpath(parts / "p.dxf", folder)).as_posix()
+    job = parse_job(f'[sheet]\nsize = [1, 1]\n[[parts]]\nsource = "{rel}"\n', folder / "j.toml")
+    out = root.joinpath(*out_dir, "j")
+    label = job.for_output(out).parts[0].label
+    assert (out / label).resolve() == (parts / "p.dxf").resolve()
+    assert not Path(label).is_absolute()
