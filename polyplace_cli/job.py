@@ -337,12 +337,13 @@ class Job:
 
     def rebased(self, files: dict[Path, Path]) -> "Job":
         """The same job reading copies of its inputs: ``files`` maps each
-        sheet and part path (file or folder) to its copy. ``path`` and the
-        sources as written stay, so messages and layouts do too."""
+        sheet and part path (file or folder) to its copy. ``path``, the
+        sources as written and the labels stay, so messages and layouts do too."""
         return replace(
             self,
-            sheets=tuple(replace(s, path=None if s.path is None else files[s.path]) for s in self.sheets),
-            parts=tuple(replace(p, path=files[p.path]) for p in self.parts),
+            sheets=tuple(s if s.path is None else replace(s, path=files[s.path], label=s.label or s.path.as_posix())
+                         for s in self.sheets),
+            parts=tuple(replace(p, path=files[p.path], label=p.label or p.path.as_posix()) for p in self.parts),
         )
 
 

@@ -260,6 +260,7 @@ def test_job_is_plain_data(jobdir):
     copy = job.rebased(moved)
     assert copy.parts[1].path == Path("/copy/parts") and copy.sheets[0].path == Path("/copy/sheet.dxf")
     assert copy.parts[1].source == "parts" and copy.path == job.path
+    assert copy.parts[1].label == (jobdir / "parts").as_posix(), "layouts still name the original files"
 
 
 def test_layouts_name_files_relative_to_the_output_folder(jobdir):
