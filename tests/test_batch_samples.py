@@ -101,3 +101,26 @@ def test_a_job_names_its_files_as_nest_names_its_arguments(monkeypatch):
     assert sheets[0].source == "samples/ci/../sheet.dxf"
     assert {p.source for p in parts} == {f"samples/ci/../parts/{n}" for n in ("bracket.dxf", "washer.dxf", "gasket.svg")}
     assert all(Path(p.source).is_file() for p in parts)
+
+
+def test_a_terminal_gets_a_progress_bar_and_the_same_lines(tmp_path):
+    pty = pytest.importorskip("pty")
+    master, slave = pty.openpty()
+    exe = Path(sys.executable).parent / "polyplace"
+    proc = subprocess.Popen([str(exe), "batch", str(CI / "strip.toml"), "--out", str(tmp_path / "out")],
+                            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=slave)
+    os.close(slave)
+    chunks = []
+    while True:
+        try:
+            data = os.read(master, 65536)
+        except OSError:  # EIO: the other end closed
+            break
+        if not data:
+            break
+        chunks.append(data)
+    os.close(master)
+    assert proc.wait(timeout=120) == 0
+    shown = b"".join(chunks).decode("utf-8", "replace")
+    assert "[1/1] strip: ok, 1 sheet" in shown
+    assert "\x1b[" in shown and "1/1" in shown, "a live bar, drawn with terminal codes"
