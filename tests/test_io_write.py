@@ -220,3 +220,23 @@ def test_read_layout_json_names_the_wrong_key(parts, tmp_path, edit, match):
     (tmp_path / "bad.json").write_text(json.dumps(doc))
     with pytest.raises(InputError, match=match):
         read_layout_json(tmp_path / "bad.json")
+
+
+def test_svg_part_round_trip_keeps_its_orientation(tmp_path):
+    """An SVG part (y-down file, y-up frame) written into a sheet SVG looks the same way up."""
+    (tmp_path / "flag.svg").write_text(
+        '<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">'
+        '<path d="M 10 10 L 60 10 L 60 30 L 30 30 L 30 90 L 10 90 Z" fill="none" stroke="#000"/>'
+        '<circle cx="45" cy="20" r="5" fill="none" stroke="#000"/></svg>')
+    [flag] = read_parts(tmp_path / "flag.svg")
+    assert flag.shape.bounds == pytest.approx((10, 10, 60, 90))
+    top = flag.outline.outer[:, 1].max()
+    assert max(x for x, y in flag.outline.outer if y == top) == pytest.approx(60)  # the flag's arm is at the top
+    lay = Layout(units="mm", sheets=[SheetLayout(1, Sheet.parse_spec("300x200"),
+                                                 [Placement(flag, 1, 100, 50, math.radians(30))])])
+    write_layout(lay, tmp_path / "o")
+    [back] = read_parts(tmp_path / "o" / "sheet-1.svg")
+    want = flag.outline.transformed(lay.placements[0].layout_matrix)
+    assert back.outline.bounds == pytest.approx(want.bounds, abs=1e-6)
+    assert back.area == pytest.approx(flag.area, rel=1e-9)
+    assert len(back.outline.holes) == 1
