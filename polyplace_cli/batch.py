@@ -112,6 +112,8 @@ class JobResult:
     #: ``host:pid`` of the process that ran the job (not in the summary: it differs run to run)
     worker: str = ""
     files: dict[str, bytes] = field(default_factory=dict, repr=False)
+    #: the folder under ``--out`` once the client wrote the files (and let go of their bytes)
+    out: str | None = None
 
     def summary(self) -> dict:
         """The job's entry of ``batch.json``."""
@@ -119,7 +121,7 @@ class JobResult:
             "name": self.name,
             "job": self.job,
             "status": self.status.value,
-            "out": self.name if self.files else None,
+            "out": self.out,
             "sheets": self.sheets,
             "parts": self.parts,
             "placed": self.placed,
@@ -404,6 +406,8 @@ def run_batch(
 
     def finish(result: JobResult) -> None:
         write_job_files(out, result)
+        # the bytes are on disk now: keep the summary, not a batch's worth of layouts in memory
+        result.out, result.files = (result.name if result.files else None), {}
         results[result.index] = result
         if progress is not None:
             progress(result, len(results), total)

@@ -150,6 +150,7 @@ def test_local_batch(local_run, jobs):
     crowded = json.loads((out / "crowded" / "layout.json").read_text())
     assert {u["part"] for u in crowded["unplaced"]} == {"plate"} and len(crowded["sheets"]) == 1
     assert not [p for p in out.iterdir() if p.name.startswith(".")], "no temporary folder left"
+    assert all(r.files == {} and r.out == r.name for r in report.results), "bytes let go once written"
 
 
 def test_layouts_name_sources_that_check_finds(local_run):

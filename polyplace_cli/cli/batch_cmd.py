@@ -17,8 +17,8 @@ __all__ = ["batch", "progress_line"]
 def progress_line(result, done: int, total: int) -> str:
     """One line per finished job, the same on a terminal and in a CI log."""
     head = f"[{done}/{total}] {result.name}: {result.status.value}"
-    if result.message and not result.files:
-        return f"{head}: {result.message}"
+    if result.status.value not in ("ok", "unplaced"):
+        return f"{head}: {result.message or 'no message'}"
     sheets = f"{result.sheets} sheet{'s' if result.sheets != 1 else ''}"
     return (f"{head}, {sheets}, {100 * result.utilization:.1f} % used, {result.unplaced} unplaced, "
             f"{result.evaluations} evaluations, {result.seconds:.1f} s")
