@@ -46,6 +46,7 @@ __all__ = [
     "JobResult",
     "BatchReport",
     "make_tasks",
+    "expand_jobs",
     "execute",
     "run_batch",
     "write_job_files",
@@ -360,6 +361,21 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def expand_jobs(items: Iterable[str | Path]) -> list[Path]:
+    """Job files as given, a folder giving every ``*.toml`` inside it in sorted order."""
+    jobs: list[Path] = []
+    for item in items:
+        p = Path(item)
+        if p.is_dir():
+            found = sorted(q for q in p.iterdir() if q.is_file() and q.suffix.lower() == ".toml")
+            if not found:
+                raise InputError(f"{p}: the folder holds no .toml job file")
+            jobs.extend(found)
+        else:
+            jobs.append(p)
+    return jobs
+
+
 def run_batch(
     jobs: Iterable[str | Path],
     out: str | Path = "batch-out",
@@ -370,7 +386,7 @@ def run_batch(
     progress: Progress | None = None,
     started: Callable[[int], None] | None = None,
 ) -> BatchReport:
-    """Run every job file; write ``OUT/<job>/`` per job and ``OUT/batch.json``.
+    """Run every job file (a folder: its ``*.toml``); write ``OUT/<job>/`` per job and ``OUT/batch.json``.
 
     Locally, ``workers`` processes (the cores by default) each run one job at
     a time; with ``scheduler`` (a Dask scheduler's address) the jobs go to
@@ -382,7 +398,7 @@ def run_batch(
     :attr:`BatchReport.exit_code`.
     """
     out = Path(out)
-    jobs = list(jobs)
+    jobs = expand_jobs(jobs)
     if not jobs:
         raise InputError("batch: give at least one job file")
     if workers is not None and workers < 1:

@@ -171,3 +171,16 @@ def test_well_formed_scheduler_addresses_pass():
 
     for address in ("tcp://10.0.0.5:8786", "127.0.0.1:8786", "tls://host.example:8786"):
         check_address(address)
+
+
+def test_a_folder_of_jobs_gives_its_toml_files_in_order(tmp_path):
+    from polyplace_cli.batch import expand_jobs
+
+    (tmp_path / "jobs").mkdir()
+    for name in ("b.toml", "a.toml", "notes.txt"):
+        (tmp_path / "jobs" / name).write_text("")
+    assert expand_jobs([tmp_path / "jobs", "x.toml"]) == [tmp_path / "jobs" / "a.toml", tmp_path / "jobs" / "b.toml",
+                                                         Path("x.toml")]
+    (tmp_path / "none").mkdir()
+    with pytest.raises(InputError, match="holds no .toml job file"):
+        expand_jobs([tmp_path / "none"])

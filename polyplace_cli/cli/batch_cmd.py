@@ -27,7 +27,7 @@ def progress_line(result, done: int, total: int) -> str:
 @app.command("batch")
 @guarded
 def batch(
-    jobs: List[Path] = typer.Argument(..., metavar="JOB.toml", help="Job files to run."),
+    jobs: List[Path] = typer.Argument(..., metavar="JOB.toml", help="Job files to run; a folder gives every .toml in it."),
     workers: Optional[int] = typer.Option(None, "--workers", "-w", min=1,
                                           help="Local worker processes, one job each (default: one per core)."),
     out: Path = typer.Option(Path("batch-out"), "--out", "-o",
