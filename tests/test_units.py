@@ -103,3 +103,11 @@ def test_svg_units_matrix(tmp_path, size, dpi, units, width_mm, source):
     assert b[2] - b[0] == pytest.approx(width_mm, rel=1e-9)
     if source == "assumed":
         assert any(f"assumed {dpi} dpi" in w for w in fc.report.warnings)
+
+
+def test_svg_physical_width_wins_over_the_option(tmp_path):
+    p = tmp_path / "mm.svg"
+    p.write_text(SVG.format(size='width="100mm" height="50mm" viewBox="0 0 100 50"'))
+    fc = read_file(p, units="in")
+    assert fc.report.units_source == "svg width" and any("--units in ignored" in w for w in fc.report.warnings)
+    assert fc.parts[0].shape.bounds[2] == pytest.approx(50)

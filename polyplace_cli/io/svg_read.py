@@ -90,6 +90,8 @@ def svg_frame(svg, path: Path, svg_dpi: float, units: str | None, report: ReadRe
         # mm per px from the stated width itself: svgelements' own mm-to-px constant is off by 5e-7
         k = float(m.group(1)) * _PHYSICAL[unit] / float(svg.width)
         report.units_source = "svg width"
+        if units is not None:
+            report.warn(f"{path}: the file's width is {width}; --units {units} ignored")
     elif units is not None:
         k = MM_PER_UNIT[normalize_units(units)]
         report.units_source = "--units"
