@@ -1,6 +1,6 @@
 """The search over the heuristic, within the budget, keeping the best layout.
 
-Two kinds of moves, drawn from one seeded ``random.Random``:
+Three kinds of moves, drawn from one seeded ``random.Random``:
 
 - *order moves* change what the heuristic is given: swap two items of the
   order, move one, or force one item's orientation (or free it again). The
@@ -15,6 +15,11 @@ Two kinds of moves, drawn from one seeded ``random.Random``:
   layout. On sheets: empty the last sheet into the others (one fewer sheet)
   or pull back the parts of the last sheet that reach furthest, repairing the
   same way.
+- *contact-greedy passes*, where one is cheap: the next part is the one whose
+  outline touches most (then bottom-left), so pockets get the part that fits
+  them; one deterministic pass starts the search, randomized ones (GRASP)
+  take up to ``GRASP_SHARE`` of the evaluations. Exact fits come from these
+  (the jigsaws dighe1/dighe2 pack to their optimum).
 
 Every question to the solver is counted (``Budget``); the search stops at a
 question, never inside one, and the candidate in progress is dropped, so the
@@ -44,8 +49,6 @@ GRASP_NOISE = 0.3
 GREEDY_COST = 500
 #: the search ends after this many moves in a row that asked the solver nothing
 IDLE_MOVES = 200
-#: strip score: break ties of the length by the parts' mean far edge
-SECONDARY = True
 
 
 @dataclass(frozen=True)
@@ -88,12 +91,10 @@ def score(state: LayoutState, strip: bool) -> tuple:
     unplaced = len(state.unplaced)
     if strip:
         length = max((s.far() for s in state.sheets), default=0.0)
-        if SECONDARY:
-            # among equal lengths, prefer the layout whose parts reach less far on average (a gradient
-            # on the plateaus of the length)
-            n = max(1, sum(len(s.placed) for s in state.sheets))
-            return (unplaced, length, sum(p.far for s in state.sheets for p in s.placed) / n)
-        return (unplaced, length)
+        # among equal lengths, prefer the layout whose parts reach less far on average (a gradient
+        # on the plateaus of the length)
+        n = max(1, sum(len(s.placed) for s in state.sheets))
+        return (unplaced, length, sum(p.far for s in state.sheets for p in s.placed) / n)
     area = sum(s.kind.area() for s in state.sheets)
     last = state.sheets[-1].far() if state.sheets else 0.0
     return (unplaced, len(state.sheets), area, last)
