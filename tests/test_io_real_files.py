@@ -48,7 +48,7 @@ CASES = [
     bad("ezdxf_POLI-ALL210_12.dxf", InputError, r"30 POLYLINE \(not in the XY plane\)"),
     bad("ezdxf_bin_dxf_r2000.dxf", InputError, r"nothing to read: left out: 1 TEXT \(text\)"),
     bad("ezdxf_circle_radius_le_0.dxf", InputError, r"2 CIRCLE \(zero radius\)"),
-    ok("ezdxf_clockwise_arcs_hatch.dxf", 2, 0, 2820.481411),
+    ok("ezdxf_clockwise_arcs_hatch.dxf", 2, 0, 2820.47965721),
     # circles with inscribed squares touching at the corners: cutting both gives four pieces each
     ok("ezdxf_custom_blocks.dxf", 16, 0, 9.13195633),
     ok("ezdxf_dimension_in_nested_blocks.dxf", 8, 2, 11200),

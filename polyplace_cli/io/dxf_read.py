@@ -171,14 +171,53 @@ class _Walker:
                 if bp.path_type_flags & 8:  # a text box: not a boundary anyone cuts
                     self.r.skip("HATCH text box", "annotation")
                     continue
+                tag = f"{h.dxf.get('handle')}.{k}"
                 try:
-                    p = from_hatch_boundary_path(bp, ocs, elevation)
+                    specs = _hatch_specs(bp, layer, tag) if _upright(h) else None
+                    if specs is None:  # a tilted or mirrored hatch: through ezdxf's path (arcs as Béziers)
+                        specs = specs_from_path(from_hatch_boundary_path(bp, ocs, elevation), {"layer": layer}, tag)
                 except Exception as err:  # noqa: BLE001
                     self.r.skip("HATCH", f"unreadable boundary ({err})")
                     continue
-                specs = specs_from_path(p, {"layer": layer}, label=f"{h.dxf.get('handle')}.{k}")
                 if specs and self.d.add_group(specs, f"{label} boundary {k + 1}", layer, "HATCH", True):
                     self.used.add(layer)
+
+
+def _upright(h) -> bool:
+    ext = h.dxf.get("extrusion", (0.0, 0.0, 1.0))
+    return abs(ext[0]) < 1e-12 and abs(ext[1]) < 1e-12 and ext[2] > 0
+
+
+def _hatch_specs(bp, layer: str, tag: str):
+    """The exact entities of one boundary path of an upright HATCH (arcs stay arcs), or None."""
+    from ezdxf.entities.boundary_paths import BoundaryPathType, EdgeType
+
+    from .native import spec
+
+    at = {"layer": layer}
+    if bp.type == BoundaryPathType.POLYLINE:
+        pts = [(float(v[0]), float(v[1]), 0.0, 0.0, float(v[2]) if len(v) > 2 else 0.0) for v in bp.vertices]
+        return [spec("LWPOLYLINE", tag, points=pts, flags=1, **at)]
+    out = []
+    for e in bp.edges:
+        if e.type == EdgeType.LINE:
+            out.append(spec("LINE", tag, start=(e.start[0], e.start[1], 0.0), end=(e.end[0], e.end[1], 0.0), **at))
+        elif e.type == EdgeType.ARC:
+            a = e.construction_tool()
+            out.append(spec("ARC", tag, center=(a.center[0], a.center[1], 0.0), radius=a.radius,
+                            start_angle=a.start_angle, end_angle=a.end_angle, **at))
+        elif e.type == EdgeType.ELLIPSE:
+            el = e.construction_tool()
+            out.append(spec("ELLIPSE", tag, center=(el.center[0], el.center[1], 0.0),
+                            major_axis=(el.major_axis[0], el.major_axis[1], 0.0), ratio=el.ratio,
+                            start_param=el.start_param, end_param=el.end_param, **at))
+        elif e.type == EdgeType.SPLINE:
+            b = e.construction_tool()
+            out.append(spec("SPLINE", tag, degree=b.degree, flags=8, control_points=list(b.control_points),
+                            knots=list(b.knots()), weights=list(b.weights()), **at))
+        else:
+            return None
+    return out
 
 
 def read_dxf(path: str | Path, *, units: str | None = None, layer: str | None = None) -> Drawing:
