@@ -450,8 +450,6 @@ def random_star(rng, cx: float, cy: float, r: float, n: int | None = None, rmin:
 
 def random_polyomino(rng, cells: int, grid: int = 8, origin=(0, 0), unit: int = 4):
     """A union of grid cells grown from one seed cell (it may have holes), largest piece."""
-    import shapely
-
     taken = {(int(rng.integers(grid)), int(rng.integers(grid)))}
     while len(taken) < cells:
         x, y = list(taken)[int(rng.integers(len(taken)))]

@@ -8,13 +8,12 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import pytest
 import shapely
 import shapely.affinity as aff
 
 from oracles import overlaps
-from polyplace_cli.checking import PartRef, PlacedPart, ProblemKind, SheetRegion, check_sheet
+from polyplace_cli.checking import PartRef, PlacedPart, SheetRegion, check_sheet
 from polyplace_cli.geometry import Tolerance
 
 W, H, S = 100.0, 60.0, 10.0  # sheet and square size
@@ -190,7 +189,7 @@ def test_rotated_tight_pair_passes_and_a_push_is_caught(angle):
 from hypothesis import given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-from oracles import cells_polygon, covers, overlap_depth  # noqa: E402
+from oracles import covers, overlap_depth  # noqa: E402
 
 
 def _partition(labels, n):

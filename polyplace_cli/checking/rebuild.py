@@ -226,15 +226,23 @@ class Rebuilder:
     # -- parts -------------------------------------------------------------------
     def placed_parts(self, k: int, entry: dict) -> tuple[list[PlacedPart], list[tuple[PartRef, float, tuple]]]:
         """The placed polygons of sheet entry ``k``, and each matrix's deviation from what
-        the placement's ``x, y, angle_deg, mirrored`` and the units say (ref, length, point)."""
+        the placement's ``x, y, angle_deg, mirrored`` and the units say (ref, length, point).
+
+        Placements are validated one by one; the transforms and deviations are done
+        per part type, vectorized (a copy of the part's polygon per placement, its
+        coordinates set at once).
+        """
         where_s = f"sheets[{k}]"
         pls = entry.get("placements", [])
         if not isinstance(pls, list):
             raise InputError(f"{self.label}: {where_s}.placements must be a list")
-        out: list[PlacedPart] = []
-        deviations: list[tuple[PartRef, float, tuple]] = []
-        for n, pl in enumerate(pls):
-            where = f"{where_s}.placements[{n}]"
+        n = len(pls)
+        refs: list[PartRef] = []
+        kinds: list[int] = []  # template id per placement
+        mats = np.empty((n, 2, 3))
+        stated = np.full((n, 4), np.nan)  # x, y, angle (rad), mirror sign
+        for i, pl in enumerate(pls):
+            where = f"{where_s}.placements[{i}]"
             if not isinstance(pl, dict):
                 raise InputError(f"{self.label}: {where} must be an object")
             name = pl.get("part")
@@ -245,23 +253,49 @@ class Rebuilder:
                 raise InputError(f"{self.label}: {where}.copy must be an integer, got {copy!r}")
             if "matrix" not in pl:
                 raise InputError(f"{self.label}: {where} has no 'matrix'")
-            m = _matrix(self.label, where, pl["matrix"])
+            m = pl["matrix"]
+            if not (type(m) is list and len(m) == 2 and type(m[0]) is list and type(m[1]) is list
+                    and len(m[0]) == 3 and len(m[1]) == 3
+                    and all(type(v) in (int, float) for v in m[0]) and all(type(v) in (int, float) for v in m[1])):
+                _matrix(self.label, where, m)  # raises, naming what is wrong
+            mats[i] = m
             path = self.resolve(pl.get("source"), where)
             parts = self._read_parts(path)
             part = parts.get(name)
             if part is None:
                 raise InputError(f"{self.label}: {where}: {path} holds no part named {name!r} "
                                  f"(it holds {', '.join(sorted(parts)) or 'nothing'})")
-            ref = PartRef(name=name, copy=copy, source=str(pl.get("source")))
+            refs.append(PartRef(name=name, copy=copy, source=str(pl.get("source"))))
             if id(part) not in self._templates:
                 poly = _file_units(part)
                 radius = float(np.sqrt((shapely.get_coordinates(poly) ** 2).sum(axis=1)).max())
-                self._templates[id(part)] = (poly, radius)
-            file_shape, radius = self._templates[id(part)]
-            out.append(PlacedPart(ref=ref, shape=_apply(m, file_shape)))
-            dev = _matrix_deviation(m, pl, part, radius)
-            if dev is not None:
-                deviations.append((ref, dev, (m[0][2], m[1][2])))
+                self._templates[id(part)] = (poly, radius, float(part.unit_scale) or 1.0)
+            kinds.append(id(part))
+            x, y, ang = pl.get("x"), pl.get("y"), pl.get("angle_deg")
+            if all(type(v) in (int, float) for v in (x, y, ang)):
+                stated[i] = (x, y, math.radians(ang), -1.0 if pl.get("mirrored") else 1.0)
+        if n == 0:
+            return [], []
+        if not np.isfinite(mats).all():
+            i = int(np.flatnonzero(~np.isfinite(mats).all(axis=(1, 2)))[0])
+            raise InputError(f"{self.label}: {where_s}.placements[{i}].matrix must hold finite numbers")
+        det = mats[:, 0, 0] * mats[:, 1, 1] - mats[:, 0, 1] * mats[:, 1, 0]
+        if (det == 0).any():
+            i = int(np.flatnonzero(det == 0)[0])
+            raise InputError(f"{self.label}: {where_s}.placements[{i}].matrix is singular: {pls[i]['matrix']!r}")
+        kinds_a = np.array(kinds)
+        shapes = np.empty(n, dtype=object)
+        radius = np.empty(n)
+        scale = np.empty(n)
+        for tid in dict.fromkeys(kinds):
+            idx = np.flatnonzero(kinds_a == tid)
+            poly, r, s = self._templates[tid]
+            shapes[idx] = _apply_many(mats[idx], poly)
+            radius[idx], scale[idx] = r, s
+        dev = _deviations(mats, stated, radius, scale)
+        out = [PlacedPart(ref=refs[i], shape=shapes[i]) for i in range(n)]
+        deviations = [(refs[i], float(dev[i]), (float(mats[i, 0, 2]), float(mats[i, 1, 2])))
+                      for i in np.flatnonzero(np.isfinite(dev))]
         return out, deviations
 
 
@@ -274,26 +308,24 @@ def _file_units(part) -> shapely.Polygon:
     return shape.to_shapely()
 
 
-def _apply(m, poly) -> shapely.Polygon:
-    (a, b, tx), (c, d, ty) = m
-    A = np.array([[a, c], [b, d]])
-    t = np.array([tx, ty])
-    return shapely.transform(poly, lambda xy: xy @ A + t)
+def _apply_many(mats: np.ndarray, poly) -> np.ndarray:
+    """``poly`` mapped by each 2x3 matrix of ``mats``: one new polygon per matrix."""
+    xy = shapely.get_coordinates(poly)
+    moved = np.einsum("mij,kj->mki", mats[:, :, :2], xy) + mats[:, None, :, 2]
+    same = np.empty(len(mats), dtype=object)
+    same[:] = [poly] * len(mats)
+    # transform copies the geometries and hands it their coordinates in this order
+    return shapely.transform(same, lambda _xy: moved.reshape(-1, 2))
 
 
-def _matrix_deviation(m, pl: dict, part, r: float) -> float | None:
-    """How far (layout units, bounded at the part's farthest vertex) the matrix moves a
-    point from where ``x, y, angle_deg, mirrored`` and the unit scale put it; None when
-    the placement does not state them."""
-    if not all(k in pl for k in ("x", "y", "angle_deg")):
-        return None
-    try:
-        x, y, ang = float(pl["x"]), float(pl["y"]), math.radians(float(pl["angle_deg"]))
-    except (TypeError, ValueError):
-        return None
-    s = float(part.unit_scale) or 1.0
-    mir = -1.0 if pl.get("mirrored") else 1.0
-    c, sn = math.cos(ang), math.sin(ang)
-    (a, b, tx), (cc, d, ty) = m
-    lin = max(abs(a - c * mir * s) + abs(b + sn * s), abs(cc - sn * mir * s) + abs(d - c * s))
-    return lin * r + max(abs(tx - x), abs(ty - y))
+def _deviations(mats: np.ndarray, stated: np.ndarray, radius: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """How far (layout units, bounded at the part's farthest vertex) each matrix moves a
+    point from where its ``x, y, angle_deg, mirrored`` and the unit scale put it; NaN
+    where the placement does not state them."""
+    x, y, ang, mir = stated.T
+    c, sn = np.cos(ang), np.sin(ang)
+    a, b, tx = mats[:, 0, 0], mats[:, 0, 1], mats[:, 0, 2]
+    cc, d, ty = mats[:, 1, 0], mats[:, 1, 1], mats[:, 1, 2]
+    lin = np.maximum(np.abs(a - c * mir * scale) + np.abs(b + sn * scale),
+                     np.abs(cc - sn * mir * scale) + np.abs(d - c * scale))
+    return lin * radius + np.maximum(np.abs(tx - x), np.abs(ty - y))
