@@ -121,8 +121,8 @@ class _Walker:
         if not self.layer_ok(eff, insert=(t == "INSERT")):
             self.r.skip(t, f"on layer {eff!r}, {self.r.layers_skipped[eff]}")
             return
-        handle = e.dxf.get("handle") or "?"
-        label = f"{t} #{handle}{where} on layer {eff!r}"
+        handle = e.dxf.get("handle") or ""
+        label = f"{t}{' #' + handle if handle else ''}{where} on layer {eff!r}"
         if t == "INSERT":
             self.insert(e, eff, label, depth)
             return
@@ -139,7 +139,7 @@ class _Walker:
             return
         s = s.with_attribs(layer=eff)
         s = type(s)(s.dxftype, s.attribs, s.points, s.control_points, s.knots, s.weights, s.fit_points,
-                    str(handle) if not where else f"{handle}{where}")
+                    f"{handle}{where}".strip())
         if self.d.add(s, label, eff, t):
             self.used.add(eff)
 

@@ -33,8 +33,7 @@ def write_layout(layout: Layout, out_dir, *, dxf_explode: bool = False, inputs=(
 
     out = Path(out_dir)
     files: dict[Path, bytes | str] = {out / "layout.json": dumps(layout)}
-    used = [s for s in layout.sheets if s.placements or s.sheet.kind is not SheetKind.STRIP]
-    used = [s for s in used if s.placements]
+    used = [s for s in layout.sheets if s.placements]
     for s in used:
         files[out / f"sheet-{s.index}.dxf"] = sheet_dxf(s, layout.units, explode=dxf_explode)
         files[out / f"sheet-{s.index}.svg"] = sheet_svg(s, layout.units)
