@@ -307,3 +307,13 @@ def test_native_is_picklable_and_keeps_entities(tmp_path):
     assert types == ["CIRCLE", "LWPOLYLINE"]
     lw = next(s for s in q.native.entities if s.dxftype == "LWPOLYLINE")
     assert lw.points[1][4] == pytest.approx(0.5) and lw.layer == "CUT" and lw.get("color") == 3
+
+
+def test_a_sliver_crossing_is_read_as_touching_and_reported(tmp_path):
+    doc, msp = new()
+    rect(msp, 0, 0, 100, 100)
+    rect(msp, 10, 10, 50, 100.001)  # a hole poking 0.001 through the top edge
+    fc = read_file(save(doc, tmp_path / "sliver.dxf"))
+    [p] = fc.parts
+    assert len(p.outline.holes) == 0 and p.area == pytest.approx(100 * 100 - 40 * 90, rel=1e-4)  # a notch
+    assert any("by a sliver" in w and "touching it from inside" in w for w in fc.report.repairs)

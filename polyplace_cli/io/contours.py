@@ -368,9 +368,14 @@ class _Assembler:
             return b.contains(a.representative_point())
         band = self.gap * a.length
         common = a.intersection(b).area
+        tiny = 1e-9 * a.area
         if common <= band:
+            if common > tiny:
+                self._sliver(inner, outer, common, "outside")
             return False  # touching from outside
         if a.area - common <= band:
+            if a.area - common > tiny:
+                self._sliver(inner, outer, a.area - common, "inside")
             return True  # inside, touching
         x = a.boundary.intersection(b.boundary)
         p = shapely.get_coordinates(x)[0]
@@ -378,6 +383,12 @@ class _Assembler:
             f"{self.where}: {self._name(inner)} crosses {self._name(outer)} at {_fmt(p)}: "
             f"{common:.6g} of its area {a.area:.6g} lies inside; a hole must lie inside its outline"
         )
+
+    def _sliver(self, inner: _Ring, outer: _Ring, area: float, side: str) -> None:
+        p = shapely.get_coordinates(inner.poly.boundary.intersection(outer.poly.boundary))
+        at = f" at {_fmt(p[0])}" if len(p) else ""
+        self.report.repair(f"{self.where}: {self._name(inner)} crosses {self._name(outer)}{at} by a sliver "
+                           f"of area {area:.3g} (within the gap tolerance): read as touching it from {side}")
 
     @staticmethod
     def _name(r: _Ring) -> str:
