@@ -30,11 +30,15 @@ def _human(doc: dict) -> None:
     for f in doc["files"]:
         console.print(f"[bold]{f['path']}[/bold]  units {f['units']} ({f['units_source']})")
         t = Table(show_edge=False, pad_edge=False)
-        for col in ("part", "area", "holes", "vertices", "bounds"):
-            t.add_column(col, justify="right" if col in ("area", "holes", "vertices") else "left")
+        qty = any(p.get("quantity", 1) != 1 for p in f["parts"])
+        cols = ("part", "qty", "area", "holes", "vertices", "bounds") if qty else (
+            "part", "area", "holes", "vertices", "bounds")
+        for col in cols:
+            t.add_column(col, justify="left" if col in ("part", "bounds") else "right")
         for p in f["parts"]:
             b = ", ".join(f"{v:.6g}" for v in p["bounds"])
-            t.add_row(p["name"], f"{p['area']:.6g}", str(p["holes"]), str(p["vertices"]), f"[{b}]")
+            row = [p["name"], f"{p['area']:.6g}", str(p["holes"]), str(p["vertices"]), f"[{b}]"]
+            t.add_row(*(row[:1] + [str(p["quantity"])] + row[1:] if qty else row))
         console.print(t)
         layers = f["layers"]
         if layers["used"]:
