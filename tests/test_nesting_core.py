@@ -166,6 +166,17 @@ def test_per_part_rotations_override_the_options():
     assert not turned.unplaced and turned.placements[0].angle_deg in (90.0, 270.0)
 
 
+def test_any_rotation_places_a_part_that_fits_only_on_a_slant():
+    stick = part(Shape.rectangle(0, 0, 40, 1), "stick")
+    square_sheet = [Sheet.parse_spec("30x30")]
+    assert [u.reason for u in nest(square_sheet, [stick], NestOptions()).unplaced] == ["larger than every sheet"]
+    lay = nest(square_sheet, [stick], NestOptions(rotations=Rotations.any()))
+    assert not lay.unplaced
+    (pl,) = lay.placements
+    assert min(abs(pl.angle_deg - a) for a in (0, 90, 180, 270, 360)) > 10
+    assert_no_overlap(lay)
+
+
 def test_parts_placed_as_drawn_far_from_the_origin():
     far = part(Shape.rectangle(1000, 2000, 1040, 2030), "far", quantity=2)
     lay = nest([Sheet.parse_spec("80x30")], [far], NestOptions(sheets=1))

@@ -42,11 +42,11 @@ __all__ = ["Progress", "Search", "score"]
 ORDER_SHARE = 0.5
 #: share of the search's evaluations that randomized contact-greedy passes may take, where one is
 #: cheap (GREEDY_COST)
-GRASP_SHARE = 0.5
+GRASP_SHARE = 0.3
 #: how much the contact of each candidate is randomly boosted in those passes (0.3: up to 30 %)
 GRASP_NOISE = 0.3
 #: the contact greedy starts the search when it costs at most this many evaluations
-GREEDY_COST = 500
+GREEDY_COST = 300
 #: the search ends after this many moves in a row that asked the solver nothing
 IDLE_MOVES = 200
 
