@@ -93,10 +93,27 @@ def _safe(op, a, b):
 
 
 def overlap_depths(a, b) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Depth, area and a witness point of ``a[k] ∩ b[k]`` for every k (vectorized)."""
+    """Depth, area and a witness point of ``a[k] ∩ b[k]`` for every k (vectorized).
+
+    Only pairs whose interiors meet (DE-9IM ``T********``, decided exactly on the
+    floats by GEOS's relate) are intersected: pairs that only touch, the most
+    common pairs of a tight layout, cost a relate, half an intersection.
+    """
     a = np.asarray(a, dtype=object)
     b = np.asarray(b, dtype=object)
-    return depths(_safe(shapely.intersection, a, b))
+    n = len(a)
+    try:
+        meet = np.asarray(shapely.relate_pattern(a, b, "T********"), dtype=bool)
+    except GEOSException:
+        meet = np.ones(n, dtype=bool)
+    if meet.all():
+        return depths(_safe(shapely.intersection, a, b))
+    depth, area = np.zeros(n), np.zeros(n)
+    where = np.full(n, None, dtype=object)
+    if meet.any():
+        d, ar, wh = depths(_safe(shapely.intersection, a[meet], b[meet]))
+        depth[meet], area[meet], where[meet] = d, ar, wh
+    return depth, area, where
 
 
 @dataclass(frozen=True)
