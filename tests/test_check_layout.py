@@ -361,3 +361,30 @@ def test_instance_parts_on_a_strip(instances, tmp_path, name):
     assert over and {p.kind.value for p in rep.problems} == {"overlap"}
     first = (pls[0]["part"], 1)
     assert all(first in {(r.name, r.copy) for r in p.parts} for p in over)
+
+
+def test_a_file_of_two_remnants_by_name_and_by_bounds(tmp_path, parts_dir):
+    """rem.dxf holds two sheets (rem, rem#2 with a defect); each layout sheet finds its own."""
+    write_dxf(tmp_path / "rem.dxf", [[(0, 0), (100, 0), (100, 60), (0, 60)]])
+    doc = ezdxf.readfile(tmp_path / "rem.dxf")
+    doc.modelspace().add_lwpolyline([(200, 0), (250, 0), (250, 40), (200, 40)], close=True)
+    doc.modelspace().add_lwpolyline([(210, 10), (220, 10), (220, 20), (210, 20)], close=True)
+    doc.saveas(tmp_path / "rem.dxf")
+    first = [placement("square", "parts/square.dxf", 1, 10, 10)]
+    second = [placement("square", "parts/square.dxf", 2, 225, 10)]
+    by_name = layout([sheet("rem.dxf:2", (0, 0, 100, 60), first, index=1, name="rem"),
+                      sheet("rem.dxf:2", (200, 0, 250, 40), second, index=2, name="rem#2")])
+    assert check_layout(save(tmp_path, by_name)).ok
+    by_bounds = copy.deepcopy(by_name)
+    for s in by_bounds["sheets"]:
+        del s["name"]
+    assert check_layout(save(tmp_path, by_bounds)).ok
+    into_defect = copy.deepcopy(by_name)
+    pl = into_defect["sheets"][1]["placements"][0]
+    pl["x"] = pl["matrix"][0][2] = 215.0
+    rep = check_layout(save(tmp_path, into_defect))
+    assert kinds(rep) == ["in_hole"] and rep.problems[0].sheet == 2
+    on_first = copy.deepcopy(by_name)
+    on_first["sheets"][0]["placements"] = copy.deepcopy(second)  # x = 225 is off the first remnant
+    rep = check_layout(save(tmp_path, on_first))
+    assert kinds(rep) == ["outside"] and rep.problems[0].sheet == 1
