@@ -8,7 +8,7 @@ Depth (the one rule, ALGORITHM.md §7)
     The *depth* of a region R (an overlap of two parts, or the part of a part
     beyond the sheet) is, for each connected piece of R,
     ``2 · area / perimeter``, and the largest over the pieces. For a thin
-    sliver of width w this is w; for a disk or a regular polygon it is the
+    sliver of width w this is about w (w·L/(w+L) for a w × L strip); for a disk or a regular polygon it is the
     inradius; for any convex piece it lies between the inradius and twice it.
     An overlap is a problem exactly when its depth exceeds
     ``Tolerance.position``: overlaps thinner than that are touching. The same
@@ -17,8 +17,9 @@ Depth (the one rule, ALGORITHM.md §7)
     into a neighbour but is nowhere thicker than the tolerance is touching,
     as ALGORITHM.md §7 has it ("overlaps thinner than it count as touching").
 
-Distances (spacing, margin) are shapely's exact-on-floats distances between
-the closed regions; a gap is a problem when it is less than
+Distances (spacing, margin) are shapely's float distances between the
+closed regions (within 1e-12 of the exact distance in
+tests/test_check_pairs.py); a gap is a problem when it is less than
 ``spacing - tol.position``, a margin when less than ``margin - tol.position``.
 """
 
