@@ -8,8 +8,9 @@ Depth (the one rule, ALGORITHM.md §7)
     The *depth* of a region R (an overlap of two parts, or the part of a part
     beyond the sheet) is, for each connected piece of R,
     ``2 · area / perimeter``, and the largest over the pieces. For a thin
-    sliver of width w this is about w (w·L/(w+L) for a w × L strip); for a disk or a regular polygon it is the
-    inradius; for any convex piece it lies between the inradius and twice it.
+    sliver of width w this is about w (w·L/(w+L) for a w × L strip); for a
+    disk or a regular polygon it is the inradius; for any convex piece it lies
+    between the inradius and twice it.
     An overlap is a problem exactly when its depth exceeds
     ``Tolerance.position``: overlaps thinner than that are touching. The same
     rule decides parts outside the sheet and in its holes or defects.
