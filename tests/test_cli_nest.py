@@ -23,9 +23,9 @@ from polyplace_cli.cli import app
 runner = CliRunner()
 
 
-def dxf(path: Path, *rings) -> str:
+def dxf(path: Path, *rings, insunits: int = 4) -> str:
     doc = ezdxf.new("R2000", setup=False)
-    doc.header["$INSUNITS"] = 4  # mm
+    doc.header["$INSUNITS"] = insunits  # 4 mm, 1 inch
     msp = doc.modelspace()
     for ring in rings:
         msp.add_lwpolyline(ring, close=True)
@@ -115,6 +115,15 @@ def test_spacing_and_margin_are_kept_as_measured_by_the_checker(tmp_path):
     assert rep.least_gap >= 2 - rep.tolerance
     assert rep.least_margin >= 3 - rep.tolerance
     assert rep.least_gap <= 2 * 1.05
+
+
+def test_a_layout_has_one_unit_the_first_part_files_on_a_rectangle(tmp_path):
+    inch = dxf(tmp_path / "a_inch.dxf", rect(0, 0, 1, 1), insunits=1)
+    mm = dxf(tmp_path / "b_mm.dxf", rect(0, 0, 25.4, 25.4))
+    res, lay = nest(tmp_path, "2x1", inch, mm, "--sheets", "1")
+    assert res.exit_code == 0, res.output
+    assert lay["units"] == "in"
+    assert len(placements(lay)) == 2  # the 25.4 mm square is one inch: both fit the 2 x 1 inch sheet
 
 
 def test_a_strip_reports_its_length(tmp_path):

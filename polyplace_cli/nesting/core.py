@@ -121,9 +121,10 @@ def nest(sheets: list[Sheet], parts: list[Part], options: NestOptions,
 
 
 def _units(sheets: list[Sheet], parts: list[Part], options: NestOptions) -> str:
-    if options.units:
-        return options.units
+    """The layout's unit: a file sheet's, else the parts' (``--units`` is only the files' fallback)."""
     for s in sheets:
         if s.kind is SheetKind.FILE and s.units:
             return s.units
-    return parts[0].units if parts and parts[0].units else "mm"
+    if parts and parts[0].units:
+        return parts[0].units
+    return options.units or "mm"
