@@ -28,7 +28,7 @@ import ezdxf
 import pytest
 
 import corpus
-from conftest import INSTANCES
+from conftest import INSTANCES, need_shared
 from polyplace_cli.checking import check_layout
 
 SHIRTS = INSTANCES / "shirts.json"
@@ -186,7 +186,7 @@ def test_an_interrupt_between_files_leaves_one_runs_set(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_the_time_limit_is_honoured(tmp_path):
     """A generous bound here (the machine is shared); benchmarks/bench_robustness measures it precisely."""
-    limit = 6.0
+    limit = 20.0  # past the constructive pass (about 6 s for shirts here): see the xfail below
     sheet, *parts = _instance(tmp_path)
     t0 = time.monotonic()
     run = corpus.run_cli(["nest", sheet, *parts, "--time-limit", str(limit), "--out", str(tmp_path / "o"),
@@ -201,13 +201,12 @@ def test_the_time_limit_is_honoured(tmp_path):
 
 
 @pytest.mark.xfail(strict=True, reason="nesting/budget.Budget.tick(hard=False): the constructive pass ignores "
-                   "the deadline, so --time-limit 1 on 200 parts runs until the constructive pass ends "
-                   "(INTERFACE.md: the wall-clock budget of the whole run, within max(1 s, 5 %))")
+                   "the deadline, so --time-limit 1 on 297 parts runs until the constructive pass ends (about 20 s "
+                   "here; INTERFACE.md: the wall-clock budget of the whole run, within max(1 s, 5 %))")
 def test_a_time_limit_shorter_than_the_constructive_pass_is_honoured(tmp_path):
-    parts = corpus.random_instance(tmp_path / "gen", seed=5, n_types=40)
-    parts = [p.rsplit(":", 1)[0] + ":5" for p in parts]  # 200 parts
-    run = corpus.run_cli(["nest", "strip:300", *parts, "--time-limit", "1", "--out", str(tmp_path / "o"),
-                          "--json"], timeout=300, env={"POLYPLACE_STRICT": "0"})
+    shirts = need_shared(SHIRTS)
+    run = corpus.run_cli(["nest", "strip:40", f"{shirts}:3", "--time-limit", "1", "--out", str(tmp_path / "o"),
+                          "--json"], timeout=180, env={"POLYPLACE_STRICT": "0"})
     assert run.returncode in (0, 1), run.stderr
     assert json.loads(run.stdout)["seconds"] <= 2.0 + 0.5
 
