@@ -6,8 +6,9 @@ Tolerances, in the file's units (``chord`` is given in target units):
   by default ``min(0.05 mm, 5e-4 × the drawing's diameter)``;
 - gap: chain ends closer than this are joined; ``min(0.05 mm, 5e-4 ×
   diameter)``, at least ``1e-9 × diameter`` (CorelDraw exports leave 0.03 mm);
-- the true area comes from a second flattening at ``min(t / 8, 2e-6 × diameter)``
-  (a circle's area then within 3e-6 relative).
+- the true area is exact from the pieces' integrals (contours); where it
+  cannot be (a repaired contour, holes touching the outline) it comes from a
+  second flattening at ``min(t / 8, 2e-6 × diameter)``.
 """
 
 from __future__ import annotations
@@ -74,8 +75,8 @@ def contents_of(drawing: Drawing, *, role: str = "parts", target_units: str | No
             raise GeometryError(f"{where}: no closed contour found; {_skipped_summary(report)}; "
                                 f"{chains[0].split(': ', 1)[-1]}")
         raise InputError(f"{where}: no closed contour found; {_skipped_summary(report)}")
-    regions_with_area(drawing.curves, regions, tol=min(tol / 8.0, 2e-6 * extent) if extent > 0 else tol / 8.0, gap=gap, where=where, role=role,
-                      frame=sheet_frame)
+    fine = min(tol / 8.0, 2e-6 * extent) if extent > 0 else tol / 8.0
+    regions_with_area(drawing.curves, regions, tol=fine, gap=gap, where=where, role=role, frame=sheet_frame)
     out = FileContents(path=where, report=report)
     stem = Path(where).stem
     if role == "parts":
