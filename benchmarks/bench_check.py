@@ -123,16 +123,17 @@ def bench_layouts(sizes=SIZES, washers=(1_000, 10_000)) -> list[dict]:
             bad = base / f"layout-{n}-bad.json"
             bad.write_text(json.dumps(with_defects(data)))
             reps = 3 if n <= 1_000 else 2
-            times = []
+            times, cpu = [], []
             for _ in range(reps):
-                t = time.perf_counter()
+                t, c = time.perf_counter(), time.process_time()
                 rep = check_layout(path)
                 times.append(time.perf_counter() - t)
+                cpu.append(time.process_time() - c)
             t = time.perf_counter()
             brep = check_layout(bad)
             tb = time.perf_counter() - t
-            rows.append({"family": family, "parts": rep.parts, "pairs": rep.pairs_tested, "seconds": min(times),
-                         "problems": len(rep.problems), "defect_seconds": tb,
+            rows.append({"family": family, "parts": rep.parts, "pairs": rep.pairs_tested,
+                         "seconds": min(times), "cpu_seconds": min(cpu), "problems": len(rep.problems), "defect_seconds": tb,
                          "defects_found": dict((k, v) for k, v in brep.counts.items() if v)})
             print(rows[-1], flush=True)
     return rows
@@ -183,18 +184,21 @@ def section(rows, pairs) -> str:
     lines = ["## Checking", "",
              f"`python benchmarks/bench_check.py` on {platform.machine()} with {os.cpu_count()} cores, "
              f"Python {platform.python_version()} ({time.strftime('%Y-%m-%d %H:%M', time.gmtime())} UTC, "
-             f"load average {os.getloadavg()[0]:.1f} at the end: other work shared the machine).", "",
+             f"load average {os.getloadavg()[0]:.1f} at the end: other work shared the machine, so CPU "
+             "seconds of this process are given too).", "",
              "`check_layout` from layout.json on disk (read, rebuild every placement from its DXF file and "
              "matrix, every check), tight layouts where every part touches its neighbours; best of 2-3 runs. "
              "Polygons: squares and triangles (4 and 3 vertices), turned and mirrored; washers: two DXF "
              "circles each, read as conservative polygons of about 100 vertices in all (61 outside, 42 in the hole). "
              "The same layout with three injected defects (a part moved 1e-3 of its size into a neighbour by its "
              "matrix only, a part pushed 1e-3 of its size over the sheet edge); found: problems by kind:", "",
-             "| parts | count | pairs touching, examined | seconds | problems (clean) | seconds (defects) | found |",
-             "|---|---:|---:|---:|---:|---:|---|"]
+             "| parts | count | pairs touching, examined | seconds | CPU seconds | problems (clean) | "
+             "seconds (defects) | found |",
+             "|---|---:|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         found = ", ".join(f"{v} {k}" for k, v in r["defects_found"].items())
-        lines.append(f"| {r['family']} | {r['parts']:,} | {r['pairs']:,} | {r['seconds']:.3f} | {r['problems']} | "
+        lines.append(f"| {r['family']} | {r['parts']:,} | {r['pairs']:,} | {r['seconds']:.3f} | "
+                     f"{r['cpu_seconds']:.3f} | {r['problems']} | "
                      f"{r['defect_seconds']:.3f} | {found} |")
     if pairs:
         p = pairs

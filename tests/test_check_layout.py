@@ -95,6 +95,15 @@ def test_a_tight_layout_passes(tmp_path, parts_dir):
     assert rep.tolerance == pytest.approx(1e-9 * math.hypot(100, 60))
 
 
+def test_an_empty_sheet_and_one_part(tmp_path, parts_dir):
+    rep = check_layout(layout([sheet("100x60", (0, 0, 100, 60), [])]), base_dir=tmp_path)
+    assert rep.ok and rep.parts == 0 and rep.least_gap is None and rep.least_margin is None
+    rep = check_layout(layout([sheet("100x60", (0, 0, 100, 60), [placement("square", "parts/square.dxf", 1, 5, 7)])],
+                              margin=4.0), base_dir=tmp_path)
+    assert rep.ok and rep.least_gap is None and rep.least_margin == pytest.approx(5.0)
+    assert json.loads(json.dumps(rep.to_json()))["least_gap"] is None
+
+
 def test_dict_input_with_base_dir(tmp_path, parts_dir):
     data = layout([sheet("100x60", (0, 0, 100, 60), tight_grid())])
     assert check_layout(data, base_dir=tmp_path).ok
