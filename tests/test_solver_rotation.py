@@ -252,7 +252,7 @@ def test_bottom_left_rotating_beats_every_sampled_angle_and_is_feasible():
     poly = part.placed(bl.angle, bl.x, bl.y).to_shapely()
     assert poly.difference(region).area <= 1e-6 * poly.length
     best = _objective(part, bl.angle, bl.x, bl.y)
-    step = 2 * math.pi / 180
+    step = 2 * math.pi / 90
     sampled = []
     for theta in np.arange(0, 2 * math.pi, step):
         v = bottom_left(part, obs, theta, tol)

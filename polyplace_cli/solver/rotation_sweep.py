@@ -196,8 +196,11 @@ class ContactSweep:
         blocking = ~impossible & (lam < mu)
         return blocking, lam, mu, lkey, ukey
 
-    def free_intervals(self, thetas, check_labels: bool = True) -> list[list[tuple[int, int, float, float]]]:
-        """Free ξ-intervals at each angle: per angle a list of ``(low_key, up_key, low, up)``."""
+    def free_intervals(self, thetas, check_labels: bool = True, evaluated=None) -> list[list[tuple[int, int, float, float]]]:
+        """Free ξ-intervals at each angle: per angle a list of ``(low_key, up_key, low, up)``.
+
+        ``evaluated``: the result of :meth:`evaluate` at these angles, when already at hand.
+        """
         thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
         T = len(thetas)
         out: list[list] = [[] for _ in range(T)]
@@ -205,7 +208,7 @@ class ContactSweep:
             for t in range(T):
                 out[t].append((ZERO, ONE, 0.0, 1.0))
             return out
-        blocking, lam, mu, lkey, ukey = self.evaluate(thetas)
+        blocking, lam, mu, lkey, ukey = self.evaluate(thetas) if evaluated is None else evaluated
         L = np.where(blocking, lam, np.inf)
         M = np.where(blocking, mu, -np.inf)
         order = np.argsort(L, axis=1, kind="stable")
@@ -353,10 +356,11 @@ class ContactSweep:
         k1, k2 = sk[:, :-1], sk[:, 1:]
         ok = np.isfinite(sv[:, 1:]) & (k1 != k2) & ~((k1 < 0) & (k2 < 0))
         rows, cols = np.nonzero(ok)
+        ev = (blocking, lam, mu, lkey, ukey)
         if rows.size == 0:
-            return rows, np.zeros(0)
+            return rows, np.zeros(0), ev
         r2, t = self._roots_inside(rows, k1[rows, cols], k2[rows, cols], A, B)
-        return rows[r2], t
+        return rows[r2], t, ev
 
     def sweep(self, lo: float, hi: float, events: tuple[np.ndarray, np.ndarray]):
         """Leaf slabs over ``[lo, hi]``: list of ``(a, b, intervals)`` in θ order.
@@ -368,19 +372,23 @@ class ContactSweep:
         cuts = np.unique(np.concatenate([[lo, hi], ev[(ev > lo + atol) & (ev < hi - atol)]]))
         cuts = _merge_sorted(cuts, atol)
         A, B = cuts[:-1].astype(float), cuts[1:].astype(float)
-        leaves_a, leaves_b = [], []
+        leaves: list[tuple[float, float, list]] = []
         while A.size:
             wide = B - A > 4 * atol
-            leaves_a.append(A[~wide])
-            leaves_b.append(B[~wide])
+            if (~wide).any():
+                a0, b0 = A[~wide], B[~wide]
+                leaves.extend(zip(a0.tolist(), b0.tolist(), self.free_intervals(0.5 * (a0 + b0))))
             A, B = A[wide], B[wide]
             if A.size == 0:
                 break
-            slab, th = self._split_angles(A, B)
+            slab, th, ev = self._split_angles(A, B)
             has = np.zeros(A.size, dtype=bool)
             has[slab] = True
-            leaves_a.append(A[~has])
-            leaves_b.append(B[~has])
+            if (~has).any():
+                # a slab without meetings is a leaf: its middle was just evaluated
+                sub = tuple(x[~has] for x in ev)
+                a0, b0 = A[~has], B[~has]
+                leaves.extend(zip(a0.tolist(), b0.tolist(), self.free_intervals(0.5 * (a0 + b0), evaluated=sub)))
             if not has.any():
                 break
             # split each slab with meetings at all of them
@@ -401,13 +409,9 @@ class ContactSweep:
             pts_slab, pts_t = pts_slab[keep], pts_t[keep]
             same = pts_slab[1:] == pts_slab[:-1]
             A, B = pts_t[:-1][same], pts_t[1:][same]
-        A_all = np.concatenate(leaves_a) if leaves_a else np.zeros(0)
-        B_all = np.concatenate(leaves_b) if leaves_b else np.zeros(0)
-        o = np.argsort(A_all, kind="stable")
-        A_all, B_all = A_all[o], B_all[o]
-        self.slab_count += len(A_all)
-        intervals = self.free_intervals(0.5 * (A_all + B_all))
-        return [(float(a), float(b), iv) for a, b, iv in zip(A_all, B_all, intervals)]
+        leaves.sort(key=lambda leaf: leaf[0])
+        self.slab_count += len(leaves)
+        return leaves
 
 
 def _unwrap_into(th: np.ndarray, lo: float, hi: float) -> np.ndarray:

@@ -84,8 +84,8 @@ def cs_deriv(f):
 def trig2_eval(k, theta):
     k = np.asarray(k, dtype=float)
     theta = np.asarray(theta, dtype=float)
-    return (k[..., 0] + k[..., 1] * np.cos(theta) + k[..., 2] * np.sin(theta)
-            + k[..., 3] * np.cos(2 * theta) + k[..., 4] * np.sin(2 * theta))
+    c, s = np.cos(theta), np.sin(theta)
+    return k[..., 0] + k[..., 1] * c + k[..., 2] * s + k[..., 3] * (c * c - s * s) + k[..., 4] * (2 * s * c)
 
 
 def trig2_deriv(k):
