@@ -215,6 +215,17 @@ def test_a_time_limited_run_is_reproduced_by_its_evaluation_count():
     assert signature(again) == signature(timed)
 
 
+def test_a_time_limit_shorter_than_the_constructive_pass_is_honoured_and_replayable():
+    many = [part(p.shape, p.name, quantity=p.quantity * 6) for p in MIXED]  # 72 items, 4 angles each
+    timed = nest([Sheet.parse_spec("strip:30")], many, NestOptions(time_limit=0.5))
+    assert timed.seconds <= 1.5
+    assert 0 < timed.evaluations < 72 * 4
+    assert timed.unplaced and all(u.reason == "not placed: the run's budget ran out before its turn"
+                                  for u in timed.unplaced)
+    again = nest([Sheet.parse_spec("strip:30")], many, NestOptions(evaluations=timed.evaluations))
+    assert signature(again) == signature(timed)
+
+
 def test_a_stop_during_the_search_returns_the_best_complete_layout():
     calls = {"n": 0}
 

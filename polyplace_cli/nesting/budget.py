@@ -1,11 +1,13 @@
 """The budget of a run: evaluations counted, an optional deadline, an external stop.
 
-One *evaluation* is one question to the solver. The count is the clock of
-the search: a run limited by ``evaluations`` stops at exactly the same
-question whatever the machine's load, and a time-limited run reports the
-count it reached, so rerunning with ``evaluations`` set to that count stops
-at the same question and gives the same layout. Time is read only to decide
-when to stop, never to decide anything else.
+One *evaluation* is one question to the solver, counted over the whole run
+(the constructive pass included). The count is the clock of the search: a
+run limited by ``evaluations`` stops at exactly the same question whatever
+the machine's load, and a time-limited run reports the count it reached, so
+rerunning with ``evaluations`` set to that count stops at the same question
+and gives the same layout. Time is read only to decide when to stop, never
+to decide anything else. The time limit covers the constructive pass too;
+``evaluations=0`` is the constructive pass alone.
 """
 
 from __future__ import annotations
@@ -57,12 +59,27 @@ class Budget:
     def tick(self, hard: bool = True) -> None:
         """Count one question; raise Exhausted first when it may not be asked.
 
-        ``hard=False`` (the constructive pass): only an external stop
-        interrupts; the evaluation and time budgets apply to the search.
+        ``hard=False`` (the constructive pass): an external stop and the time
+        limit interrupt it; an evaluation budget only when it is positive and
+        smaller than the pass (0 means the constructive pass alone), so that
+        rerunning a time-limited run that ended inside the pass with its
+        count ends at the same question.
         """
         if hard:
             if self.exhausted():
                 raise Exhausted()
         elif self.external_stop():
             raise Exhausted()
+        elif self.deadline is not None and self.clock() >= self.deadline:
+            self.timed_out = True
+            raise Exhausted()
+        elif self.limit and self.count >= self.limit:
+            raise Exhausted()
         self.count += 1
+
+    def why(self) -> str:
+        """What ended the run early, as a reason for the parts it did not reach."""
+        if self.stopped:
+            return "not placed: the run was stopped before its turn"
+        # one text for the time limit and the evaluations, so that a replay gives the same bytes
+        return "not placed: the run's budget ran out before its turn"

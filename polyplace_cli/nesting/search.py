@@ -344,12 +344,12 @@ class Search:
         try:
             trace = self.construct(genome, hard=False)
         except Exhausted:
-            # stopped inside the constructive pass: what is placed stays, the rest is listed
-            self.interrupted = True
+            # ended inside the constructive pass: what is placed stays, the rest is listed
+            self.interrupted = self.budget.stopped
             state = self.partial or LayoutState()
             done = {p.item for s in state.sheets for p in s.placed} | {it for it, _ in state.unplaced}
-            rest = tuple((it, "not placed: the run was stopped before its turn") for it, _ in genome
-                         if it not in done)
+            why = self.budget.why()
+            rest = tuple((it, why) for it, _ in genome if it not in done)
             self.best = LayoutState(state.sheets, state.unplaced + rest)
             return self.best
         self.best, self.best_score = trace.final, score(trace.final, self.strip)
