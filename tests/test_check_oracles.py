@@ -83,3 +83,28 @@ def test_agrees_with_shapely_on_integer_pairs(kind):
         p = b.exterior.coords[0]
         want = 0 if a.boundary.distance(shapely.Point(p)) == 0 else (1 if a.contains(shapely.Point(p)) else -1)
         assert point_in_shape(p, a) == want
+
+
+@pytest.mark.parametrize("kind", PAIR_KINDS)
+def test_oracle_is_self_consistent(kind):
+    """Symmetry, bounds and cover: the oracle's answers agree with each other, exactly."""
+    from oracles import exact_shape
+
+    def area(shape):
+        rings = exact_shape(shape)
+        tw = 0
+        for ring in rings:
+            for (x0, y0), (x1, y1) in zip(ring, ring[1:] + ring[:1]):
+                tw += x0 * y1 - x1 * y0
+        return tw / 2
+
+    rng = np.random.default_rng(23)
+    for _ in range(40):
+        a, b = random_pair(rng, kind, 1e-7)
+        ab, ba = overlap_area(a, b), overlap_area(b, a)
+        assert ab == ba and 0 <= ab <= min(area(a), area(b))
+        assert overlaps(a, b) is overlaps(b, a) is (ab > 0)
+        if covers(a, b):
+            assert ab == area(b) and distance_sq(a, b) == 0
+        if distance_sq(a, b) > 0:
+            assert ab == 0
