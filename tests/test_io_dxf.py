@@ -317,3 +317,62 @@ def test_a_sliver_crossing_is_read_as_touching_and_reported(tmp_path):
     [p] = fc.parts
     assert len(p.outline.holes) == 0 and p.area == pytest.approx(100 * 100 - 40 * 90, rel=1e-4)  # a notch
     assert any("by a sliver" in w and "touching it from inside" in w for w in fc.report.repairs)
+
+
+# -- regression cases from the adversarial corpus (tests/corpus.py) -------------------------------
+
+R12_LINES = "\n".join(["0", "SECTION", "2", "ENTITIES"] + [
+    t for (x0, y0, x1, y1) in [("0", "0", "10", "0"), ("10", "0", "10", "{y}"), ("10", "{y}", "0", "10"),
+                               ("0", "10", "0", "0")]
+    for t in ("0", "LINE", "8", "0", "10", x0, "20", y0, "11", x1, "21", y1)] + ["0", "ENDSEC", "0", "EOF", ""])
+
+
+def test_a_non_finite_coordinate_is_refused_naming_the_entity(tmp_path):
+    p = tmp_path / "nan.dxf"
+    p.write_text(R12_LINES.replace("{y}", "nan"))
+    with pytest.raises(InputError, match=r"nan\.dxf: LINE .*not a finite number"):
+        read_parts(p)
+    p.write_text(R12_LINES.replace("{y}", "10"))
+    assert read_parts(p)[0].area == pytest.approx(100)
+
+
+def test_damaged_files_give_one_line_and_no_stray_log_lines(tmp_path, capsys):
+    p = tmp_path / "bad.dxf"
+    p.write_text(R12_LINES.replace("{y}", "10").replace("20\n0\n11\n10", "20\n0 0\n11\n10", 1))
+    try:
+        fc = read_file(p)
+        text = " ".join(fc.report.warnings)
+        assert "\n" not in text
+    except InputError as err:
+        assert "\n" not in str(err) and "bad.dxf" in str(err)
+    captured = capsys.readouterr()
+    assert captured.err == "" and captured.out == ""
+
+
+def test_a_circle_without_centre_is_reported_not_a_traceback(tmp_path):
+    p = tmp_path / "c.dxf"
+    p.write_text("\n".join(["0", "SECTION", "2", "ENTITIES", "0", "CIRCLE", "8", "0", "40", "5",
+                            "0", "ENDSEC", "0", "EOF", ""]))
+    try:
+        fc = read_file(p)
+        assert fc.parts  # ezdxf may default the centre to (0, 0)
+    except InputError as err:
+        assert "c.dxf" in str(err)
+
+
+def test_a_block_that_inserts_itself_is_refused_naming_file_and_insert(tmp_path):
+    doc, msp = new()
+    blk = doc.blocks.new("LOOP")
+    rect(blk, 0, 0, 10, 10)
+    blk.add_blockref("LOOP", (20, 0))
+    ins = msp.add_blockref("LOOP", (0, 0))
+    path = save(doc, tmp_path / "loop.dxf")
+    with pytest.raises(InputError, match=rf"loop\.dxf: INSERT #{ins.dxf.handle} .*nested deeper"):
+        read_parts(path)
+
+
+def test_a_degenerate_tiny_drawing_is_refused(tmp_path):
+    doc, msp = new()
+    rect(msp, 0, 0, 1e-9, 1e-9)
+    with pytest.raises(InputError, match=r"tiny\.dxf: the drawing is only .* across: degenerate"):
+        read_parts(save(doc, tmp_path / "tiny.dxf"))

@@ -145,3 +145,30 @@ def test_not_xml(tmp_path):
     p.write_text("<svg><g></svg>")
     with pytest.raises(InputError, match="not well-formed"):
         read_parts(p)
+
+
+# -- regression cases from the adversarial corpus (tests/corpus.py) -------------------------------
+
+def test_deep_nesting_is_refused(tmp_path):
+    body = '<g>' * 5000 + '<rect width="1" height="1" stroke="#000"/>' + '</g>' * 5000
+    with pytest.raises(InputError, match="nested more than 256 deep"):
+        read_parts(svg(tmp_path, body))
+
+
+def test_use_fanout_is_bounded(tmp_path):
+    defs = ['<rect id="l0" width="1" height="1" stroke="#000"/>']
+    for k in range(1, 9):
+        defs.append(f'<g id="l{k}">' + "".join(f'<use xlink:href="#l{k - 1}" x="{i}"/>' for i in range(10)) + "</g>")
+    body = "<defs>" + "".join(defs) + '</defs><use xlink:href="#l8"/>'
+    import time
+
+    t0 = time.monotonic()
+    with pytest.raises(InputError, match="more than 1000000 elements once <use> references are expanded"):
+        read_parts(svg(tmp_path, body))
+    assert time.monotonic() - t0 < 10
+
+
+def test_a_non_finite_transform_is_refused(tmp_path):
+    body = '<rect id="r1" width="10" height="10" stroke="#000" transform="scale(nan)"/>'
+    with pytest.raises(InputError, match=r"<rect id='r1'> transform='scale\(nan\)' is not finite"):
+        read_parts(svg(tmp_path, body))

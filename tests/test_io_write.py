@@ -240,3 +240,40 @@ def test_svg_part_round_trip_keeps_its_orientation(tmp_path):
     assert back.outline.bounds == pytest.approx(want.bounds, abs=1e-6)
     assert back.area == pytest.approx(flag.area, rel=1e-9)
     assert len(back.outline.holes) == 1
+
+
+def test_the_same_layout_gives_the_same_bytes(parts, tmp_path):
+    import time
+
+    write_layout(layout_of(parts), tmp_path / "a")
+    time.sleep(1.1)
+    write_layout(layout_of(parts), tmp_path / "b")
+    for name in ("sheet-1.dxf", "sheet-1.svg"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes(), name
+
+
+def test_an_interrupt_leaves_the_previous_set(parts, tmp_path, monkeypatch):
+    from polyplace_cli.io import layout_write
+
+    out = tmp_path / "out"
+    first = layout_of(parts)
+    write_layout(first, out)
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    second = layout_of(parts)
+    second.sheets[0].placements.pop()
+    calls = {"n": 0}
+    real = layout_write.write_atomic
+
+    def interrupted(path, data):
+        calls["n"] += 1
+        if calls["n"] == 3:
+            raise KeyboardInterrupt
+        return real(path, data)
+
+    monkeypatch.setattr(layout_write, "write_atomic", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        write_layout(second, out)
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    monkeypatch.setattr(layout_write, "write_atomic", real)
+    write_layout(second, out)
+    assert json.loads((out / "layout.json").read_text())["stats"]["placed"] == 3

@@ -30,6 +30,10 @@ class Drawing:
         except Unsupported as err:
             self.report.skip(what, str(err))
             return False
+        except (TypeError, ValueError, IndexError, KeyError, ZeroDivisionError) as err:
+            # a damaged entity (a CIRCLE without its centre …): reported, never a traceback
+            self.report.skip(what, f"unreadable ({type(err).__name__}: {err})")
+            return False
         self.specs.append(s)
         self.curves.append(Curve(pieces, closed, (len(self.specs) - 1,), label, group))
         return True
@@ -44,6 +48,9 @@ class Drawing:
                 p, _ = pieces_of(s)
             except Unsupported as err:
                 self.report.skip(what, str(err))
+                return False
+            except (TypeError, ValueError, IndexError, KeyError, ZeroDivisionError) as err:
+                self.report.skip(what, f"unreadable ({type(err).__name__}: {err})")
                 return False
             pieces += p
         for s in specs:

@@ -10,12 +10,15 @@ so types are skipped before any INSERT is exploded, and entities on layer
 
 from __future__ import annotations
 
+import contextlib
+import logging
+import math
 import re
 from pathlib import Path
 
 from ..errors import InputError
 from .drawing import Drawing
-from .native import Unsupported, snapshot, specs_from_path
+from .native import Unsupported, non_finite, snapshot, specs_from_path
 from .report import ReadReport
 from .units import INSUNITS, normalize_units
 
@@ -36,6 +39,42 @@ SKIP_TYPES: dict[str, str] = {
 _MAX_DEPTH = 16
 
 
+def _one_line(err: BaseException) -> str:
+    """An exception's text on one line (ezdxf quotes raw file lines, newlines included)."""
+    return " ".join(f"{type(err).__name__}: {err}".split())
+
+
+class _Captured(logging.Handler):
+    """ezdxf's log records while a file is read: they become report warnings, not stray stderr lines."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.INFO)
+        self.messages: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        try:
+            self.messages.append(" ".join(record.getMessage().split()))
+        except Exception:  # noqa: BLE001 - a log record that cannot format itself is dropped
+            pass
+
+
+@contextlib.contextmanager
+def _capture_ezdxf_log():
+    logger = logging.getLogger("ezdxf")
+    handler = _Captured()
+    old = (logger.propagate, logger.level)
+    logger.addHandler(handler)
+    logger.propagate = False
+    if logger.level == logging.NOTSET or logger.level > logging.INFO:
+        logger.setLevel(logging.INFO)
+    try:
+        yield handler.messages
+    finally:
+        logger.removeHandler(handler)
+        logger.propagate, _ = old
+        logger.setLevel(old[1])
+
+
 def _load(path: Path, report: ReadReport):
     import ezdxf
     from ezdxf import recover
@@ -43,19 +82,18 @@ def _load(path: Path, report: ReadReport):
     try:
         return ezdxf.readfile(str(path))
     except IOError as err:
-        raise InputError(f"{path}: cannot read the file ({err})") from None
+        raise InputError(f"{path}: cannot read the file ({_one_line(err)})") from None
     except Exception as first:  # noqa: BLE001 - any structure error: try the recover loader
         try:
             doc, auditor = recover.readfile(str(path))
         except Exception as err:  # noqa: BLE001
-            raise InputError(f"{path}: not a readable DXF file ({type(first).__name__}: {first}; "
-                             f"recover mode: {err})") from None
+            raise InputError(f"{path}: not a readable DXF file ({_one_line(first)}; "
+                             f"recover mode: {_one_line(err)})") from None
         fixes = len(auditor.fixes)
-        report.repair(f"{path}: damaged file ({type(first).__name__}: {first}); read in recover mode, "
-                      f"{fixes} fix(es)")
+        report.repair(f"{path}: damaged file ({_one_line(first)}); read in recover mode, {fixes} fix(es)")
         if auditor.has_errors:
             report.warn(f"{path}: {len(auditor.errors)} unrecoverable error(s) left: "
-                        + "; ".join(str(e.message) for e in auditor.errors[:3]))
+                        + "; ".join(" ".join(str(e.message).split()) for e in auditor.errors[:3]))
         return doc
 
 
@@ -111,9 +149,12 @@ class _Walker:
             return False
         return True
 
-    def walk(self, e, layer: str, where: str, depth: int) -> None:
+    def walk(self, e, layer: str, where: str, depth: int, root: str = "") -> None:
         t = e.dxftype()
-        own = str(e.dxf.get("layer", "0"))
+        try:
+            own = str(e.dxf.get("layer", "0") or "0")
+        except Exception:  # noqa: BLE001 - a damaged entity without the attribute at all
+            own = "0"
         eff = layer if (own == "0" and layer) else own
         if t in SKIP_TYPES:
             self.r.skip(t, SKIP_TYPES[t])
@@ -124,28 +165,35 @@ class _Walker:
         handle = e.dxf.get("handle") or ""
         label = f"{t}{' #' + handle if handle else ''}{where} on layer {eff!r}"
         if t == "INSERT":
-            self.insert(e, eff, label, depth)
+            self.insert(e, eff, label, depth, root or handle)
             return
         if t == "HATCH":
             self.hatches.append((e, eff, label))
             return
-        if t == "CIRCLE" and not float(e.dxf.get("radius", 0.0)) > 0:
-            self.r.skip(t, "zero radius")
-            return
         try:
+            if t == "CIRCLE" and not float(e.dxf.get("radius", 0.0) or 0.0) > 0:
+                self.r.skip(t, "zero radius")
+                return
             s = snapshot(e)
         except Unsupported as err:
             self.r.skip(t, str(err))
             return
+        except Exception as err:  # noqa: BLE001 - a damaged entity: reported, never a traceback
+            self.r.skip(t, f"unreadable ({_one_line(err)})")
+            return
+        bad = non_finite(s)
+        if bad:
+            raise InputError(f"{self.d.path}: {label}: a coordinate is not a finite number ({bad})")
         s = s.with_attribs(layer=eff)
         s = type(s)(s.dxftype, s.attribs, s.points, s.control_points, s.knots, s.weights, s.fit_points,
                     f"{handle}{where}".strip())
         if self.d.add(s, label, eff, t):
             self.used.add(eff)
 
-    def insert(self, e, layer: str, label: str, depth: int) -> None:
+    def insert(self, e, layer: str, label: str, depth: int, root: str = "") -> None:
         if depth >= _MAX_DEPTH:
-            raise InputError(f"{label}: blocks nested deeper than {_MAX_DEPTH} levels (a block that inserts itself?)")
+            raise InputError(f"{self.d.path}: INSERT #{root or '?'} on layer {layer!r}: blocks nested deeper than "
+                             f"{_MAX_DEPTH} levels ({label}; a block that inserts itself?)")
         for a in getattr(e, "attribs", []):
             self.r.skip("ATTRIB", "text")
         inserts = list(e.multi_insert()) if e.mcount > 1 else [e]
@@ -154,9 +202,10 @@ class _Walker:
             try:
                 children = list(ins.virtual_entities(skipped_entity_callback=self._skipped))
             except Exception as err:  # noqa: BLE001 - ezdxf raises on broken blocks
-                raise InputError(f"{label}: cannot explode block {name!r} ({err})") from None
+                raise InputError(f"{self.d.path}: {label}: cannot explode block {name!r} ({_one_line(err)})") from None
             for v in children:
-                self.walk(v, layer, f" in block {name!r} (INSERT #{e.dxf.get('handle') or '?'})", depth + 1)
+                self.walk(v, layer, f" in block {name!r} (INSERT #{e.dxf.get('handle') or root or '?'})", depth + 1,
+                          root)
 
     def _skipped(self, entity, reason: str) -> None:
         self.r.skip(entity.dxftype(), f"cannot transform inside a block ({reason})")
@@ -228,8 +277,16 @@ def read_dxf(path: str | Path, *, units: str | None = None, layer: str | None = 
         raw = path.read_bytes()
     except OSError as err:
         raise InputError(f"{path}: cannot read the file ({err.strerror})") from None
-    doc = _load(path, report)
-    _units(path, doc, raw, units, report)
+    with _capture_ezdxf_log() as log:
+        doc = _load(path, report)
+        _units(path, doc, raw, units, report)
+        d = _walk_all(path, doc, report, layer)
+    for msg in dict.fromkeys(log):
+        report.warn(f"{path}: ezdxf: {msg}")
+    return d
+
+
+def _walk_all(path: Path, doc, report: ReadReport, layer: str | None) -> Drawing:
     try:
         layer_re = re.compile(layer, re.IGNORECASE) if layer else None
     except re.error as err:

@@ -6,7 +6,8 @@ INSERT per placement at the matrix's translation with the rotation in
 degrees, ``xscale = -s`` when mirrored (s the unit scale). The sheet outline
 and its holes are on layer ``SHEET``. ``explode=True`` writes each placement's
 entities transformed and made upright instead (for CAM software that rejects
-mirrored inserts), arcs and circles still arcs and circles.
+mirrored inserts), arcs and circles still arcs and circles. The same layout
+gives the same bytes: ezdxf's time stamps and GUIDs are fixed.
 """
 
 from __future__ import annotations
@@ -72,7 +73,20 @@ def _matrix44(m):
 
 
 def sheet_dxf(sl: SheetLayout, units: str, *, explode: bool = False) -> bytes:
-    """The bytes of ``sheet-<k>.dxf`` for one sheet of a layout."""
+    """The bytes of ``sheet-<k>.dxf`` for one sheet of a layout (the same bytes for the same layout)."""
+    import ezdxf
+
+    # ezdxf stamps the time, random GUIDs and "ezdxf @ <now>" into a new document and again when
+    # writing it, unless told not to: the same layout must give the same bytes (INTERFACE.md)
+    old = ezdxf.options.write_fixed_meta_data_for_testing
+    ezdxf.options.write_fixed_meta_data_for_testing = True
+    try:
+        return _sheet_dxf(sl, units, explode)
+    finally:
+        ezdxf.options.write_fixed_meta_data_for_testing = old
+
+
+def _sheet_dxf(sl: SheetLayout, units: str, explode: bool) -> bytes:
     import ezdxf
     from ezdxf import upright
     from ezdxf.math import Matrix44

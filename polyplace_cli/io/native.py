@@ -9,11 +9,12 @@ with, each an :class:`EntitySpec` in the part's file frame and file units
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["EntitySpec", "NativePart", "spec", "snapshot", "build_entity", "specs_from_path", "Unsupported",
-           "CURVE_TYPES"]
+__all__ = ["EntitySpec", "NativePart", "spec", "snapshot", "build_entity", "specs_from_path", "non_finite",
+           "Unsupported", "CURVE_TYPES"]
 
 #: the entity types a spec can hold
 CURVE_TYPES = ("LINE", "ARC", "CIRCLE", "ELLIPSE", "LWPOLYLINE", "SPLINE")
@@ -224,3 +225,15 @@ def specs_from_path(path, attribs: dict, label: str = "") -> list[EntitySpec]:
         start = cmd.end
     return out
 
+
+
+def non_finite(s: EntitySpec) -> str:
+    """The first number of a spec that is not finite, as text ('' when all are)."""
+    for k, v in s.attribs:
+        vals = v if isinstance(v, tuple) else (v,)
+        if any(isinstance(x, float) and not math.isfinite(x) for x in vals):
+            return f"{k} = {v}"
+    for p in (*s.points, *s.control_points, *s.fit_points):
+        if not all(math.isfinite(float(x)) for x in p):
+            return f"vertex {tuple(p[:2])}"
+    return ""

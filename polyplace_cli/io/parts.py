@@ -13,6 +13,7 @@ Tolerances, in the file's units (``chord`` is given in target units):
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ..errors import GeometryError, InputError
@@ -24,7 +25,10 @@ from .native import NativePart
 from .report import FileContents
 from .units import MM_PER_UNIT, extent_warning, factor, normalize_units
 
-__all__ = ["contents_of", "default_tolerances"]
+__all__ = ["contents_of", "default_tolerances", "MIN_EXTENT_MM"]
+
+#: a drawing smaller than this is degenerate: no nesting tolerance is meaningful below it
+MIN_EXTENT_MM = 1e-6
 
 
 def default_tolerances(extent: float, units: str) -> tuple[float, float]:
@@ -57,9 +61,14 @@ def contents_of(drawing: Drawing, *, role: str = "parts", target_units: str | No
     file_units = report.units
     target = normalize_units(target_units) if target_units else file_units
     scale = factor(file_units, target)
-    extent = drawing.extent()
     if not drawing.curves:
         raise InputError(f"{where}: nothing to read: {_skipped_summary(report)}")
+    extent = drawing.extent()
+    if not math.isfinite(extent):
+        raise InputError(f"{where}: a coordinate is not a finite number")
+    if extent * MM_PER_UNIT[file_units] < MIN_EXTENT_MM:
+        raise InputError(f"{where}: the drawing is only {extent:.3g} {file_units} across: degenerate "
+                         f"(below {MIN_EXTENT_MM:g} mm); check the units (--units)")
     warn = extent_warning(extent, file_units)
     if warn:
         report.warn(f"{where}: {warn}")

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import InputError
 from .drawing import Drawing
-from .native import spec
+from .native import non_finite, spec
 from .report import ReadReport
 from .units import MM_PER_UNIT, normalize_units
 from .xml_safety import check_xml
@@ -54,6 +54,58 @@ def _hidden(el) -> bool:
     if el.get("display") == "none" or el.get("visibility") in ("hidden", "collapse"):
         return True
     return bool(re.search(r"(^|;)\s*display\s*:\s*none", style) or re.search(r"(^|;)\s*visibility\s*:\s*hidden", style))
+
+
+#: deeper element nesting is refused (the readers walk the tree recursively)
+MAX_DEPTH = 256
+#: more elements than this once every <use> is expanded are refused
+MAX_ELEMENTS = 1_000_000
+_HREF = ("{http://www.w3.org/1999/xlink}href", "href")
+_TRANSFORMS = ("transform", "gradientTransform", "patternTransform")
+
+
+def _check_tree(root, where: str) -> None:
+    """Refuse trees too deep to walk, <use> chains that expand without bound, non-finite transforms."""
+    stack = [(root, 1)]
+    ids = {}
+    while stack:
+        el, depth = stack.pop()
+        if depth > MAX_DEPTH:
+            raise InputError(f"{where}: elements nested more than {MAX_DEPTH} deep; refused")
+        i = el.get("id")
+        if i:
+            ids[i] = el
+        for name in _TRANSFORMS:
+            t = el.get(name)
+            if t and re.search(r"nan|inf", t, re.IGNORECASE):
+                tag = _local(el.tag)
+                raise InputError(f"{where}: <{tag}{f' id={i!r}' if i else ''}> {name}={t!r} is not finite")
+        stack.extend((ch, depth + 1) for ch in el)
+    memo: dict[int, int] = {}
+
+    def size(el, depth: int, trail: frozenset) -> int:
+        key = id(el)
+        if key in memo:
+            return memo[key]
+        if depth > MAX_DEPTH:
+            raise InputError(f"{where}: <use> references nested more than {MAX_DEPTH} deep; refused")
+        n = 1
+        for ch in el:
+            n += size(ch, depth + 1, trail)
+        if _local(el.tag) == "use":
+            ref = next((el.get(h) for h in _HREF if el.get(h)), "")
+            target = ids.get(ref[1:]) if ref.startswith("#") else None
+            if target is not None:
+                if id(target) in trail:
+                    raise InputError(f"{where}: <use> {ref!r} refers to itself through its own content; refused")
+                n += size(target, depth + 1, trail | {key, id(target)})
+        if n > MAX_ELEMENTS:
+            raise InputError(f"{where}: more than {MAX_ELEMENTS} elements once <use> references are expanded; "
+                             f"refused")
+        memo[key] = n
+        return n
+
+    size(root, 1, frozenset())
 
 
 def _report_unseen(root, report: ReadReport) -> None:
@@ -313,6 +365,7 @@ def read_svg(path: str | Path, *, units: str | None = None, layer: str | None = 
         raise InputError(f"{path}: not well-formed XML ({err})") from None
     if _local(root.tag) != "svg":
         raise InputError(f"{path}: the root element is <{_local(root.tag)}>, not <svg>")
+    _check_tree(root, str(path))
     _report_unseen(root, report)
     try:
         import io as _io
@@ -376,6 +429,9 @@ def _add_path(se, d: Drawing, el, F: _Frame, attribs: dict, label: str, colour: 
         if sub is None:
             return
         closed = sub.close()
+        bad = next((b for b in (non_finite(q) for q in sub.specs) if b), "")
+        if bad:
+            raise InputError(f"{d.path}: {label}: a coordinate is not a finite number ({bad})")
         if sub.specs:
             k += 1
             lab = label if k == 1 else f"{label} subpath {k}"
