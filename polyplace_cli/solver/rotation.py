@@ -29,6 +29,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
@@ -198,6 +199,28 @@ def _adjacency(faces: list[Face], builder: ContactBuilder, cds: dict, tol: Toler
             slack = 1e-9
             if a0 <= b1 + slack and b0 <= a1 + slack:
                 out.append((i, j, 1))
+    # type 1 across contacts: where a contact's direction-test arc ends its faces hand over, in the
+    # plane θ = const, to the faces of the contact that takes over (a part edge lying along an obstacle
+    # edge, or an obstacle vertex reaching a part vertex): segments that overlap at that θ
+    ptol = 1e3 * tol.position
+    cell = 1e-9
+    by_start: dict[int, list[int]] = {}
+    for i, f in enumerate(faces):
+        by_start.setdefault(int(math.floor((f.theta_lo % (2 * math.pi)) / cell)), []).append(i)
+    for i, f in enumerate(faces):
+        th = f.theta_hi
+        key = int(math.floor((th % (2 * math.pi)) / cell))
+        a0, a1 = f.segment(th)
+        seg_a = shapely.LineString([a0, a1]) if math.hypot(*(a1 - a0)) > 0 else shapely.Point(a0)
+        for k in (key - 1, key, key + 1):
+            for j in by_start.get(k, ()):
+                g = faces[j]
+                if g.contact == f.contact or abs(math.remainder(g.theta_lo - th, 2 * math.pi)) > 2 * cell:
+                    continue
+                b0, b1 = g.segment(g.theta_lo)
+                seg_b = shapely.LineString([b0, b1]) if math.hypot(*(b1 - b0)) > 0 else shapely.Point(b0)
+                if seg_a.distance(seg_b) <= ptol and seg_a.hausdorff_distance(seg_b) <= max(seg_a.length, seg_b.length) + ptol:
+                    out.append((i, j, 1))
     # type 2: the lists L(C), L(C') of faces bounded by the double contact (C, C')
     lists: dict[frozenset, list[tuple[int, int]]] = {}
     for i, f in enumerate(faces):
@@ -209,7 +232,6 @@ def _adjacency(faces: list[Face], builder: ContactBuilder, cds: dict, tol: Toler
             for c in partners:
                 if c is not None and c != f.contact:
                     lists.setdefault(frozenset((f.contact, c)), []).append((i, side))
-    ptol = 1e3 * tol.position
     for key, entries in lists.items():
         if len(entries) < 2:
             continue
