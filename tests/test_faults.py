@@ -277,3 +277,38 @@ def test_nothing_is_written_and_no_input_is_overwritten_on_error(tmp_path):
     assert "sheet-1.dxf" in run.stderr and "Traceback" not in run.stderr
     assert sneaky.read_bytes() == original
     assert sorted(p.name for p in (tmp_path / "in").iterdir()) == ["sheet-1.dxf"]
+
+
+_TWO_SIGINTS_IN_ONE_C_CALL = r"""
+import hashlib, sys, time
+from polyplace_cli.cli.nest_cmd import _Interrupt
+with _Interrupt() as stop:
+    print("ready", flush=True)
+    t0 = time.monotonic()
+    hashlib.pbkdf2_hmac("sha256", b"x", b"y", 4_000_000)  # one long C call, like a big solver step
+    took = time.monotonic() - t0
+    sys.stderr.write(f"one C call of {took:.1f} s\n")
+    # Python runs its handler between bytecodes: here, once, for both signals
+    for _ in range(50):
+        time.sleep(0.01)
+print("survived the second Ctrl+C", flush=True)
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="cli/nest_cmd._Interrupt: the second Ctrl+C is a Python-level handler "
+                   "that raises KeyboardInterrupt; two SIGINTs that arrive during one long C call (a solver step) "
+                   "coalesce into one handler call, so the second is lost and the run goes on to write "
+                   "(in 12 trials on shirts with 0.1-1.6 s between them, most ended 1.6-3.7 s later with exit 0/1; "
+                   "one printed 'Exception ignored in WeakKeyDictionary ... KeyboardInterrupt' when the raise "
+                   "landed in a weakref callback)")
+def test_a_second_sigint_during_a_long_c_call_still_ends_the_run():
+    proc = subprocess.Popen([sys.executable, "-c", _TWO_SIGINTS_IN_ONE_C_CALL], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "ready"
+    time.sleep(0.3)
+    proc.send_signal(signal.SIGINT)
+    time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert "one C call of" in stderr or proc.returncode != 0, stderr
+    assert "survived" not in stdout, stderr
