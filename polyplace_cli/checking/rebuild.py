@@ -75,7 +75,8 @@ def _num(label: str, where: str, v: Any) -> float:
 
 
 def _matrix(label: str, where: str, m: Any) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
-    if not (isinstance(m, list) and len(m) == 2 and all(isinstance(r, list) and len(r) == 3 for r in m)):
+    if not (isinstance(m, (list, tuple)) and len(m) == 2
+            and all(isinstance(r, (list, tuple)) and len(r) == 3 for r in m)):
         raise InputError(f"{label}: {where}.matrix must be [[a, b, tx], [c, d, ty]], got {m!r}")
     (a, b, tx), (c, d, ty) = ([_num(label, f"{where}.matrix", v) for v in r] for r in m)
     if abs(a * d - b * c) == 0:
@@ -98,7 +99,8 @@ class Rebuilder:
         self._parts: dict[str, dict[str, Any]] = {}
         self._sheets: dict[str, list[Sheet]] = {}
         self._resolved: dict[str, Path] = {}
-        self._templates: dict[int, tuple[shapely.Polygon, float]] = {}
+        # per part (by id): its polygon in its file's frame and units, radius, unit scale
+        self._templates: dict[int, tuple[shapely.Polygon, float, float]] = {}
 
     # -- options ---------------------------------------------------------------
     def option(self, name: str, default: float) -> float:
@@ -254,8 +256,8 @@ class Rebuilder:
             if "matrix" not in pl:
                 raise InputError(f"{self.label}: {where} has no 'matrix'")
             m = pl["matrix"]
-            if not (type(m) is list and len(m) == 2 and type(m[0]) is list and type(m[1]) is list
-                    and len(m[0]) == 3 and len(m[1]) == 3
+            if not (type(m) in (list, tuple) and len(m) == 2 and type(m[0]) in (list, tuple)
+                    and type(m[1]) in (list, tuple) and len(m[0]) == 3 and len(m[1]) == 3
                     and all(type(v) in (int, float) for v in m[0]) and all(type(v) in (int, float) for v in m[1])):
                 _matrix(self.label, where, m)  # raises, naming what is wrong
             mats[i] = m
