@@ -118,12 +118,13 @@ def summarize(records: list[dict], n_cases: int) -> dict:
 
 
 def markdown(s: dict, records: list[dict], overlap: dict | None, args) -> str:
+    n_mut = len({r["case"] for r in records if r["case"].startswith("mut-")})
     lines = [f"`python benchmarks/bench_robustness.py{' --skip-slow' if args.skip_slow else ''}` on "
              f"{platform.machine()} with 2 cores, Python {platform.python_version()} ({time.strftime('%Y-%m-%d')}); "
              "each run a subprocess with RLIMIT_AS = 3 GiB and a per-case timeout (30-240 s); other engineers' jobs "
              "shared the machine, so times are upper bounds.",
              "",
-             f"The corpus (`tests/corpus.py`): {s['cases']} inputs ({s['cases'] - args.mutations} named cases: "
+             f"The corpus (`tests/corpus.py`): {s['cases']} inputs ({s['cases'] - n_mut} named cases: "
              "truncated, bit-flipped, binary and empty DXF/SVG/JSON, empty folders, `1.0E 20`, `10,5`, NaN, inf and "
              "1e999 coordinates and radii, 1e9 and 1e-9 squares, zero-area, two-point, duplicate-vertex, collinear, "
              "spiked and self-crossing outlines, holes across their outline, open chains, parts larger than every "
@@ -131,7 +132,7 @@ def markdown(s: dict, records: list[dict], overlap: dict | None, args) -> str:
              "DTD, a parameter entity, XInclude, external `<use>`/`<image>` (all pointing at a local secret file), "
              "200 / 5,000 / 100,000 nested groups, a `<use>` cycle and a 10^8 `<use>` fan-out, a self-inserting "
              "and 40-deep DXF blocks, 10^5 and 10^6 vertex paths, 20,000 circles in one file, radius 1e7 and 1e12 "
-             f"circles; and {args.mutations} seeded byte mutations of the sample files), each through "
+             f"circles; and {n_mut} seeded byte mutations of the sample files), each through "
              "`polyplace inspect --json` and `polyplace nest SHEET PARTS --evaluations 0` "
              f"({s['runs']} runs; successful nests also through `polyplace check`).",
              "",
@@ -292,7 +293,12 @@ def faults_markdown(f: dict) -> str:
              "| --time-limit s | wall s | reported s | evaluations | within max(1 s, 5 %) |", "|---:|---:|---:|---:|---|"]
     lines += [f"| {r['limit']:g} | {r['wall']:.2f} | {r['reported']:.2f} | {r['evaluations']} | "
               f"{'yes' if r['within'] else '**no**'} |" for r in tl]
-    lines += ["", "A limit shorter than the constructive pass is not honoured: the pass ignores the deadline "
+    lines += ["", "Past the constructive pass the reported seconds stay within the limit (29.4 of 30, 58.8 of 60 in "
+              "the run above); the process's wall clock exceeds them by the time before `nest_command` starts its "
+              "clock (Python's start and the imports: 2.4-3 s on this loaded machine), so a 30 s "
+              "limit ended after 32.8 s, outside max(1 s, 5 %). Counting from the process start "
+              "(`cli/nest_cmd.nest_command`'s `started`) would close that.",
+              "", "A limit shorter than the constructive pass is not honoured: the pass ignores the deadline "
               "(`nesting/budget.Budget.tick(hard=False)`; strict xfail "
               "`test_a_time_limit_shorter_than_the_constructive_pass_is_honoured`).", "",
               f"**Determinism**: {d['runs']} runs of `nest strip:150` on 6 random part types (seed 7, "
@@ -313,6 +319,12 @@ def faults_markdown(f: dict) -> str:
                      f"{'written' if t['layout_written'] else 'none'} | "
                      f"{'–' if t['check_ok'] is None else ('ok' if t['check_ok'] else '**problems**')} | "
                      f"{', '.join(t['temporaries_left']) or 'none'} | {'**yes**' if t['traceback'] else 'no'} |")
+    lines += ["", "A second Ctrl+C is handled by Python between bytecodes: two that arrive during one long C call "
+              "(a solver step) coalesce into one, and the run goes on to write its layout (exit 0/1, the layout "
+              "complete and checked clean); once, the KeyboardInterrupt landed in a weakref callback and was "
+              "printed as 'Exception ignored … Traceback' while the run went on. `cli/nest_cmd._Interrupt`, strict "
+              "xfail `test_a_second_sigint_during_a_long_c_call_still_ends_the_run`. In no trial was a file left "
+              "half-written or a temporary left behind."]
     lines += ["", "Writing is per file (`io/atomic.write_atomic`: a temporary in the same folder, fsync, "
               "os.replace): a file is old or new, never half. The set is not: an interrupt between layout.json and "
               "the sheet files leaves the new layout.json beside the previous run's sheets "
@@ -331,7 +343,16 @@ def main() -> None:
     ap.add_argument("--faults", action="store_true", help="only the faults and determinism part")
     ap.add_argument("--runs", type=int, default=20)
     ap.add_argument("--limits", default="2,5,10,30,60")
+    ap.add_argument("--markdown-from", type=Path, help="write the sections from a results JSON of an earlier run")
     args = ap.parse_args()
+    if args.markdown_from:
+        doc = json.loads(args.markdown_from.read_text())
+        if "sigint" in doc:
+            replace_section(ROOT / "BENCHMARKS.md", "## Faults and determinism", faults_markdown(doc))
+        else:
+            replace_section(ROOT / "BENCHMARKS.md", "## Bad input", markdown(doc["summary"], doc["records"],
+                                                                           doc["overlap"], argparse.Namespace(**doc["args"])))
+        return
     if args.faults:
         with tempfile.TemporaryDirectory(prefix="pp-faults-") as tmp:
             f = faults(Path(tmp), args.runs, [float(x) for x in args.limits.split(",")])
@@ -351,8 +372,8 @@ def main() -> None:
     overlap = None if args.no_overlap else overlap_runs(args.jobs)
     print(json.dumps({k: v for k, v in s.items() if k not in ("slowest", "largest")}, indent=1))
     print(f"total {time.monotonic() - t0:.0f} s")
-    (Path(tempfile.gettempdir()) / "polyplace-robustness-results.json").write_text(json.dumps({"summary": s, "records": records,
-                                                              "overlap": overlap}, indent=1))
+    (Path(tempfile.gettempdir()) / "polyplace-robustness-results.json").write_text(json.dumps({"summary": s, "records": records, "args": vars(args),
+                                                              "overlap": overlap}, indent=1, default=str))
     if not args.no_write and not args.only:
         replace_section(ROOT / "BENCHMARKS.md", "## Bad input", markdown(s, records, overlap, args))
 

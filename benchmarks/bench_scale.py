@@ -220,7 +220,9 @@ def main() -> None:
             res["parts"] = series_parts(tmp, [int(x) for x in args.parts.split(",")], args.cap)
     store = Path(tempfile.gettempdir()) / "polyplace-scale-results.json"
     if args.only is not None and store.exists():  # one series again: keep the others from the last run
-        res = {**json.loads(store.read_text()), args.only: res[args.only]}
+        old = json.loads(store.read_text())
+        rows = {r["n"]: r for r in old.get(args.only, [])} | {r["n"]: r for r in res[args.only]}
+        res = {**old, args.only: [rows[n] for n in sorted(rows)]}
     store.write_text(json.dumps(res, indent=1))
     print(json.dumps(res, indent=1))
     if not args.no_write and all(res.get(k) for k in ("parts", "holes", "vertices")):
