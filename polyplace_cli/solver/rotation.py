@@ -103,8 +103,8 @@ class RotationalFreeSpace:
 
     def bottom_left(self) -> FreeVertex | None:
         """The extreme feasible point of this (already built) free space; see ``bottom_left_rotating``."""
-        best = _Best(self.part, self.tol)
-        best.consider_faces(self.feasible_faces, None)
+        best = _Best(self.part, self.tol, self.allowed)
+        best.consider_faces(self.feasible_faces, self.allowed)
         for v in self.vertices:
             best.offer_vertex(v)
         return best.result()
