@@ -104,6 +104,13 @@ def test_an_empty_sheet_and_one_part(tmp_path, parts_dir):
     assert json.loads(json.dumps(rep.to_json()))["least_gap"] is None
 
 
+def test_a_folder_means_its_layout_json(tmp_path, parts_dir):
+    save(tmp_path, layout([sheet("100x60", (0, 0, 100, 60), tight_grid())]))
+    assert check_layout(tmp_path).ok
+    res = runner.invoke(app, ["check", str(parts_dir)])
+    assert res.exit_code == 2 and "is a folder without a layout.json" in res.stderr
+
+
 def test_dict_input_with_base_dir(tmp_path, parts_dir):
     data = layout([sheet("100x60", (0, 0, 100, 60), tight_grid())])
     assert check_layout(data, base_dir=tmp_path).ok

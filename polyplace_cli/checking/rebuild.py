@@ -42,13 +42,15 @@ def load_layout(layout: str | Path | dict, base_dir: str | Path | None = None) -
         base = Path(base_dir) if base_dir is not None else Path.cwd()
     else:
         path = Path(layout)
+        if path.is_dir() and (path / "layout.json").is_file():  # `polyplace check nest-out`
+            path = path / "layout.json"
         label = str(path)
         try:
             text = path.read_text(encoding="utf-8")
         except FileNotFoundError:
             raise InputError(f"{path}: no such file") from None
         except IsADirectoryError:
-            raise InputError(f"{path}: is a folder, not a layout.json") from None
+            raise InputError(f"{path}: is a folder without a layout.json") from None
         except (OSError, UnicodeDecodeError) as err:
             raise InputError(f"{path}: cannot read: {err}") from None
         try:
