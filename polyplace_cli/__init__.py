@@ -14,6 +14,13 @@ _LAZY: dict[str, str] = {
     "nest": ".api.nest",
     "free_space": ".placement_space.free_space",
     "FreeSpaceResult": ".placement_space.FreeSpaceResult",
+    "check_layout": ".checking.check_layout",
+    "CheckReport": ".checking.CheckReport",
+    "load_job": ".job.load_job",
+    "run_batch": ".batch.run_batch",
+    "read_parts": ".io.read_parts",
+    "read_sheets": ".io.read_sheets",
+    "write_layout": ".io.write_layout",
 }
 
 __all__ = ["__version__", *_LAZY]
