@@ -2,24 +2,32 @@
 
 Only this package imports typer. Each command lives in its own module and
 registers itself on ``app``; errors of the library become the exit codes of
-INTERFACE.md here and nowhere else.
+INTERFACE.md here and nowhere else. ``polyplace --version`` answers before
+anything heavy is imported (not even typer or numpy).
 """
 
 from __future__ import annotations
 
 import sys
 
-from ._app import app, run
-
 __all__ = ["app", "main"]
+
+
+def __getattr__(name: str):
+    if name == "app":
+        from ._app import app
+
+        return app
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def main() -> None:
     """Console-script entry point."""
-    # `polyplace --version` must work without importing anything heavy.
     if sys.argv[1:2] in (["--version"], ["-V"]):
         from .._version import __version__
 
         print(f"polyplace {__version__}")
         return
+    from ._app import run
+
     run()
