@@ -152,10 +152,9 @@ def test_an_interrupt_while_writing_leaves_old_files_or_new_ones_never_half(tmp_
     assert sorted(p.name for p in target.parent.iterdir()) == ["layout.json"]
 
 
-@pytest.mark.xfail(strict=True, reason="io/layout_write.write_layout replaces layout.json, sheet-k.dxf and "
-                   "sheet-k.svg one by one: an interrupt (or a failure) after the first leaves the new "
-                   "layout.json beside the previous run's sheet files, a set that belongs to no run")
 def test_an_interrupt_between_files_leaves_one_runs_set(tmp_path, monkeypatch):
+    """Regression: write_layout replaced the files one by one, so an interrupt after layout.json left it
+    beside the previous run's sheet files."""
     from polyplace_cli import api, io
     from polyplace_cli.io import atomic, layout_write
     from polyplace_cli.model import NestOptions
@@ -186,7 +185,7 @@ def test_an_interrupt_between_files_leaves_one_runs_set(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_the_time_limit_is_honoured(tmp_path):
     """A generous bound here (the machine is shared); benchmarks/bench_robustness measures it precisely."""
-    limit = 20.0  # past the constructive pass (about 6 s for shirts here): see the xfail below
+    limit = 20.0  # past the constructive pass (about 6 s for shirts here), so the search runs too
     sheet, *parts = _instance(tmp_path)
     t0 = time.monotonic()
     run = corpus.run_cli(["nest", sheet, *parts, "--time-limit", str(limit), "--out", str(tmp_path / "o"),
@@ -200,10 +199,8 @@ def test_the_time_limit_is_honoured(tmp_path):
     assert summary["evaluations"] > 0
 
 
-@pytest.mark.xfail(strict=True, reason="nesting/budget.Budget.tick(hard=False): the constructive pass ignores "
-                   "the deadline, so --time-limit 1 on 297 parts runs until the constructive pass ends (about 20 s "
-                   "here; INTERFACE.md: the wall-clock budget of the whole run, within max(1 s, 5 %))")
 def test_a_time_limit_shorter_than_the_constructive_pass_is_honoured(tmp_path):
+    """Regression: the constructive pass ignored the deadline (--time-limit 1 on 297 parts ran ~20 s)."""
     shirts = need_shared(SHIRTS)
     run = corpus.run_cli(["nest", "strip:40", f"{shirts}:3", "--time-limit", "1", "--out", str(tmp_path / "o"),
                           "--json"], timeout=180, env={"POLYPLACE_STRICT": "0"})
@@ -247,10 +244,8 @@ def test_same_seed_and_evaluations_give_the_same_layout_and_svg(three_runs):
                 assert a == b, f"{n} differs between runs with the same seed and --evaluations"
 
 
-@pytest.mark.xfail(strict=True, reason="io/dxf_write.sheet_dxf: ezdxf stamps $TDCREATE/$TDUPDATE, random "
-                   "$FINGERPRINTGUID/$VERSIONGUID and an 'ezdxf @ <now>' XDATA string into every DXF, so two "
-                   "identical runs never give the same DXF bytes (INTERFACE.md: byte for byte)")
 def test_same_seed_and_evaluations_give_the_same_dxf_bytes(three_runs):
+    """Regression: ezdxf's $TDCREATE/$TDUPDATE, random GUIDs and 'ezdxf @ <now>' made every DXF different."""
     first = three_runs[0]
     dxfs = sorted(p.name for p in first.iterdir() if p.suffix == ".dxf")
     assert dxfs

@@ -34,35 +34,14 @@ from polyplace_cli.errors import InputError
 
 runner = CliRunner()
 
-#: corpus cases that misbehave today: case id -> the bug (the owner's module and function)
+#: corpus cases that misbehave today: case id -> the bug (the owner's module and function).
+#: Fixed since the corpus found them, and kept as plain regression cases of the subset: NaN and
+#: infinite DXF coordinates, a 1e-9 part, 5,000 nested <g>, self-inserting and 40-deep blocks
+#: unnamed, a CIRCLE without its centre, an entity without a layer, scale(nan), a 10^8 <use>
+#: fan-out (was: killed after 90 s at 700 MB), messages of two lines, ezdxf log lines on stderr.
 KNOWN_BUGS = {
-    "dxf-coord-nan": "io/contours.py: a NaN vertex coordinate in a DXF POLYLINE reaches shapely "
-                     "(GEOSException: CGAlgorithmsDD::orientationIndex) and exits 3; non-finite coordinates "
-                     "must be refused with the file and entity (exit 2)",
-    "dxf-coord-inf": "io/pieces.py Line/flatten: an infinite vertex coordinate (inf, 1e999) runs through the "
-                     "flattening with numpy RuntimeWarnings and exits 3 instead of 2",
-    "dxf-tiny-1e-9": "solver/contacts.part_edges: a 1e-9 square is accepted by io, then every edge is below the "
-                     "tolerance and np.concatenate([]) raises ValueError (exit 3); io should refuse it as degenerate",
     "dxf-sheet-1e9": "solver/contacts.part_edges: on a 1e9 sheet the tolerance (for_bounds) exceeds the washer's "
                      "edges, none is left and np.concatenate([]) raises ValueError (exit 3)",
-    "svg-nested-groups-5000": "io/svg_read.py: 5,000 nested <g> end in RecursionError (exit 3): the recursive "
-                              "walks (_report_unseen, svgelements' parse) need a depth limit and an InputError",
-    "dxf-circle-without-center": "io/pieces.py _xy/_circle: a CIRCLE without its centre (group 10) gives "
-                                 "TypeError: 'NoneType' object is not subscriptable (exit 3)",
-    "mut-hook-3-duplicate_span": "io/dxf_read.py _Walker.walk: e.dxf.get('layer') raises DXFAttributeError on "
-                                 "an entity without a layer attribute (hook.dxf with a duplicated span: "
-                                 "non-unique handles), exit 3",
-    "svg-transform-nan": "io/svg_read.py: transform=\"scale(nan)\" is dropped without a word and the rect read "
-                         "at scale 1 (inspect reports no warning)",
-    "dxf-blocks-nested-40": "io/dxf_read.py _Walker.walk: 'blocks nested deeper than 16 levels' names neither "
-                            "the file nor a handle ('INSERT #? in block B24')",
-    "dxf-block-self-insert": "io/dxf_read.py _Walker.walk: a block inserting itself is refused, but the message "
-                             "names neither the file nor a handle ('INSERT #? in block LOOP')",
-}
-#: cases that hang today: run inspect only, with a short timeout (each costs its timeout)
-HANGS = {
-    "svg-use-fanout": "io/svg_read.py: 8 levels of <use> fanning out 10 each (1e8 rects) are expanded by "
-                      "svgelements: > 90 s and 700 MB, killed; <use> expansion needs a bound",
 }
 
 
@@ -71,9 +50,9 @@ def _case_params():
     for c in corpus.subset():
         marks = [pytest.mark.xfail(strict=True, reason=KNOWN_BUGS[c.id])] if c.id in KNOWN_BUGS else []
         out.append(pytest.param(c, ("inspect", "nest"), id=c.id, marks=marks))
-    for cid, why in HANGS.items():
-        c = dataclasses.replace(corpus.case(cid), timeout=15)
-        out.append(pytest.param(c, ("inspect",), id=cid, marks=[pytest.mark.xfail(strict=True, reason=why)]))
+    # refused quickly today; a short timeout so that a regression costs seconds, not minutes
+    out.append(pytest.param(dataclasses.replace(corpus.case("svg-use-fanout"), timeout=20), ("inspect", "nest"),
+                            id="svg-use-fanout"))
     return out
 
 
@@ -132,15 +111,11 @@ def test_mutated_samples_read_or_raise_input_error(tmp_path, mutated):
 @given(_strategies["polygon_dxf"])
 def test_random_rings_read_or_raise_input_error(tmp_path, ring):
     suffix, data, what = ring
-    if b"nan" in data or b"inf" in data:
-        return  # known: KNOWN_BUGS["dxf-coord-nan"], ["dxf-coord-inf"]
     _read_or_input_error(tmp_path, suffix, data, what)
 
 
-@pytest.mark.xfail(strict=True, reason="io/dxf_read._load: the message quotes ezdxf's exception text, which "
-                   "holds the raw line with its newline ('Invalid group code \" 20*297.0\\n\" at line 51'): "
-                   "the one-line message of INTERFACE.md becomes two")
 def test_a_damaged_dxf_is_refused_in_one_line(tmp_path):
+    """Regression: the message quoted ezdxf's exception text with a raw file line and its newline."""
     case = corpus.case("dxf-byteflip-1")
     root = case.materialize(tmp_path)
     with pytest.raises(InputError) as err:
@@ -148,10 +123,8 @@ def test_a_damaged_dxf_is_refused_in_one_line(tmp_path):
     assert "\n" not in str(err.value)
 
 
-@pytest.mark.xfail(strict=True, reason="io/dxf_read._load (recover mode): ezdxf's logger prints 'recovered "
-                   "invalid floating point value ...' lines on stderr beside polyplace's one-line message; "
-                   "they should become report warnings, not stray stderr lines")
 def test_a_refused_file_prints_one_line_only(tmp_path):
+    """Regression: ezdxf's recover-mode log lines were printed on stderr beside the one-line message."""
     case = corpus.case("dxf-number-space")
     root = case.materialize(tmp_path)
     run = corpus.run_cli(["inspect", str(root / case.target)], timeout=60)
