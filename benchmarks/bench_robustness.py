@@ -235,7 +235,7 @@ def faults(tmp: Path, runs: int, limits: list[float]) -> dict:
     outs = []
     for k in range(runs):
         out = tmp / f"det{k}"
-        run = corpus.run_cli(["nest", "strip:150", *parts, "--seed", "7", "--evaluations", "40", "--rotations", "8",
+        run = corpus.run_cli(["nest", "strip:150", *parts, "--seed", "7", "--evaluations", "400", "--rotations", "8",
                               "--spacing", "1", "--out", str(out)], 600)
         assert run.returncode in (0, 1), run.stderr
         outs.append(out)
@@ -302,7 +302,7 @@ def faults_markdown(f: dict) -> str:
               "(`nesting/budget.Budget.tick(hard=False)`; strict xfail "
               "`test_a_time_limit_shorter_than_the_constructive_pass_is_honoured`).", "",
               f"**Determinism**: {d['runs']} runs of `nest strip:150` on 6 random part types (seed 7, "
-              "`--evaluations 40`, `--rotations 8`, `--spacing 1`):", "",
+              "`--evaluations 400`, `--rotations 8`, `--spacing 1`):", "",
               "| runs | layout.json equal (timing aside) | SVG equal | DXF byte-equal | DXF equal but for ezdxf's stamps |",
               "|---:|---:|---:|---:|---:|",
               f"| {d['runs']} | {d['layout_json_same']} | {d['svg_same']} | {d['dxf_same']} | {d['dxf_same_sans_stamps']} |",

@@ -785,14 +785,15 @@ def nest_instances(tmp: Path, n_random: int = 12):
     yield "samples-any-mirror", sheet, [parts], ["--evaluations", "0", "--rotations", "any", "--mirror",
                                                  "--spacing", "1"], 1.0
     yield "samples-x3-rect", "700x500", [f"{parts}/{n}:3" for n in ("bracket.dxf", "washer.dxf", "star.dxf",
-                                                                     "hook.dxf")], ["--evaluations", "20"], 0.0
-    yield "samples-strip-spacing", "strip:300", [parts], ["--evaluations", "20", "--spacing", "5"], 5.0
+                                                                     "hook.dxf")], ["--evaluations", "0"], 0.0
+    yield "samples-strip-spacing", "strip:300", [parts], ["--evaluations", "300", "--spacing", "5"], 5.0
     for seed in range(n_random):
         folder = tmp / f"rand{seed}"
         ps = random_instance(folder, seed, 3 + seed % 8)
         spacing = (0.0, 1.0, 2.5)[seed % 3]
         sheet_arg = ("400x300", "strip:200", "250x250")[seed % 3]
-        opts = ["--evaluations", str(10 * (seed % 4)), "--seed", str(seed), "--rotations", ("4", "0,180", "8")[seed % 3]]
+        # 0: the constructive pass alone; else a budget past it (a smaller one would end the pass early)
+        opts = ["--evaluations", str(400 * (seed % 4)), "--seed", str(seed), "--rotations", ("4", "0,180", "8")[seed % 3]]
         if spacing:
             opts += ["--spacing", str(spacing), "--margin", str(spacing / 2)]
         if seed % 4 == 3:

@@ -222,7 +222,7 @@ def three_runs(tmp_path_factory):
     runs = []
     for k in range(3):
         out = tmp / f"o{k}"
-        run = corpus.run_cli(["nest", "strip:150", *parts, "--seed", "7", "--evaluations", "40", "--rotations", "8",
+        run = corpus.run_cli(["nest", "strip:150", *parts, "--seed", "7", "--evaluations", "400", "--rotations", "8",
                               "--spacing", "1", "--out", str(out)], timeout=300)
         assert run.returncode in (0, 1), run.stderr
         runs.append(out)

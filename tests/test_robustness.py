@@ -167,3 +167,15 @@ def test_every_layout_checks_clean(tmp_path):
         _nest_and_check(tmp_path, name, sheet, parts, opts, spacing)
     assert COUNTS["layouts"] == len(items) and COUNTS["overlaps"] == 0
     assert COUNTS["parts"] > 40
+
+
+@pytest.mark.xfail(strict=True, reason="io: reading costs about 0.6 MB per contour (inspect of 1,000 r = 1 circles "
+                   "peaks at 680 MB, 4,000 at 2.5 GB; 20,000 circles end in MemoryError under 3 GB, exit 3 for "
+                   "inspect and a MemoryError traceback with exit 1 for nest)")
+def test_reading_many_small_contours_stays_small(tmp_path):
+    f = tmp_path / "circles.dxf"
+    f.write_bytes(corpus.dxf_text("".join(corpus.dxf_circle((i * 3.0, 0), 1) for i in range(1000))))
+    run = corpus.run_cli(["inspect", str(f), "--json"], timeout=120, mem_mb=4096)
+    assert run.returncode == 0, run.stderr
+    assert len(json.loads(run.stdout)["files"][0]["parts"]) == 1000
+    assert run.maxrss_mb < 400, f"peak {run.maxrss_mb:.0f} MB for 1,000 circles"
