@@ -10,6 +10,8 @@ import ezdxf
 import numpy as np
 import pytest
 import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from polyplace_cli.errors import InputError
 from polyplace_cli.geometry import apply_matrix
@@ -277,3 +279,27 @@ def test_an_interrupt_leaves_the_previous_set(parts, tmp_path, monkeypatch):
     monkeypatch.setattr(layout_write, "write_atomic", real)
     write_layout(second, out)
     assert json.loads((out / "layout.json").read_text())["stats"]["placed"] == 3
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(angle=st.floats(0, 360), mirrored=st.booleans(), x=st.floats(-500, 500), y=st.floats(-500, 500))
+def test_any_placement_round_trips_through_ezdxf(parts, tmp_path_factory, angle, mirrored, x, y):
+    """A random placement: the INSERT exploded by ezdxf puts every key point where the matrix says."""
+    from ezdxf import upright
+
+    from polyplace_cli.io.native import build_entity
+
+    out = tmp_path_factory.mktemp("rt")
+    p = Placement(parts[2] if mirrored and angle > 180 else parts[0], 1, x, y, math.radians(angle), mirrored)
+    lay = Layout(units="mm", sheets=[SheetLayout(1, Sheet.parse_spec("1000x600"), [p])])
+    write_layout(lay, out)
+    [ins] = [e for e in ezdxf.readfile(out / "sheet-1.dxf").modelspace() if e.dxftype() == "INSERT"]
+    for e, s in zip(ins.virtual_entities(), p.part.native.entities):
+        if e.dxftype() != "SPLINE":
+            upright.upright(e)
+        want = apply_matrix(p.matrix, _key_points(build_entity(s)))
+        have = _key_points(e)
+        if e.dxftype() == "CIRCLE":
+            have, want = have[:1], want[:1]
+        assert np.allclose(sorted(map(tuple, np.round(have, 6))), sorted(map(tuple, np.round(want, 6))),
+                           atol=1e-6 * 1000)
