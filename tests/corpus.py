@@ -743,6 +743,14 @@ def random_polygon(rng: random.Random, n: int, r: float) -> list:
     return pts
 
 
+def _seg_dist(a, b) -> float:
+    """Distance from the origin to the segment ab."""
+    (ax, ay), (bx, by) = a, b
+    dx, dy = bx - ax, by - ay
+    t = max(0.0, min(1.0, -(ax * dx + ay * dy) / (dx * dx + dy * dy or 1.0)))
+    return math.hypot(ax + t * dx, ay + t * dy)
+
+
 def random_part_dxf(path: Path, rng: random.Random, hole: bool = False) -> Path:
     """A DXF (mm) of one random star-shaped part, sometimes with a circular hole at its centre."""
     import ezdxf
@@ -758,9 +766,10 @@ def random_part_dxf(path: Path, rng: random.Random, hole: bool = False) -> Path:
         if hole and min(w, h) > 12:
             msp.add_circle((w / 2, h / 2), min(w, h) / 4)
     else:
-        msp.add_lwpolyline(random_polygon(rng, rng.randrange(3, 14), r), close=True)
-        if hole:
-            msp.add_circle((0, 0), r * 0.2)
+        pts = random_polygon(rng, rng.randrange(3, 14), r)
+        msp.add_lwpolyline(pts, close=True)
+        if hole:  # a hole well inside: 60 % of the distance from the centre to the nearest edge
+            msp.add_circle((0, 0), 0.6 * min(_seg_dist(pts[k - 1], pts[k]) for k in range(len(pts))))
     doc.saveas(path)
     return path
 
