@@ -153,8 +153,10 @@ def main(argv=None) -> int:
         cases = [(6, 0), (6, 2), (10, 2)]
         reference = (10, 2)
     else:
-        cases = [(6, 0), (6, 2), (6, 5), (6, 10), (10, 0), (10, 2), (10, 5), (10, 10), (4, 10), (8, 10)]
+        cases = [(6, 0), (6, 2), (6, 5), (6, 10), (10, 0), (10, 2), (10, 5), (10, 10)]
         reference = (10, 10)
+    # the profile runs a mid-sized case again under cProfile (the reference would take twice as long)
+    profiled = (6, 5) if not args.quick else (6, 2)
     rows = []
     for m, k in cases:
         r = run_case(m, k)
@@ -165,14 +167,16 @@ def main(argv=None) -> int:
     tab = table(rows)
     print()
     print(tab)
-    prof = profile_case(*reference)
+    prof = profile_case(*profiled)
     print()
     print(prof)
+    load = " / ".join(f"{v:.1f}" for v in os.getloadavg())
     ref = next(r for r in rows if (r["m"], r["placed"]) == (moving_part(reference[0]).vertex_count, reference[1]))
     text = f"""# Rotation solver benchmark
 
-`python benchmarks/bench_rotation.py{' --quick' if args.quick else ''}` on {platform.machine()}, Python {platform.python_version()},
-numpy {np.__version__}, shapely {shapely.__version__}; seed {RNG_SEED}; strict checks off.
+`python benchmarks/bench_rotation.py{' --quick' if args.quick else ''}` on {platform.machine()} ({os.cpu_count()} cores, load average
+{load} while it ran: the machine was shared), Python {platform.python_version()}, numpy {np.__version__},
+shapely {shapely.__version__}; seed {RNG_SEED}; strict checks off.
 
 Sheet {SHEET[2]:g} x {SHEET[3]:g} with 5 square defects; placed parts are stars of 6 or 8 vertices
 (radius 6-8); the moving part is a non-convex star (radius 9) with m vertices; n counts every
@@ -188,7 +192,7 @@ Reference case (m = {ref['m']}, {ref['placed']} placed parts, n = {ref['n']}): {
 free space, {ref['t_bl']:.1f} s for `bottom_left_rotating` (which sweeps contacts in order of a lower
 bound of the objective and stops early), result (angle°, x, y) = {ref['bl']}.
 
-## Where the time goes (cProfile, reference case, cumulative)
+## Where the time goes (cProfile, m = {moving_part(profiled[0]).vertex_count}, {profiled[1]} placed parts, cumulative)
 
 ```
 {prof}
