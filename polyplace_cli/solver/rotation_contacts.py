@@ -176,6 +176,14 @@ class ContactBuilder:
         # how far each part edge reaches from each part vertex: max over the edge's two ends
         dd = np.sqrt((diff**2).sum(-1)) if len(P) else np.zeros((0, 0))
         self._edge_reach = np.maximum(dd, dd[:, P.next]) if len(P) else dd  # [vertex, edge]
+        # how close each part edge comes to each part vertex and to each part edge (the inner radius of
+        # the annulus the placed edge sweeps about the contact point)
+        if len(P):
+            plines = shapely.linestrings(np.stack([P.points, P.points[P.next]], axis=1))
+            self._vertex_edge_min = shapely.distance(shapely.points(P.points)[:, None], plines[None, :])
+            self._edge_edge_min = shapely.distance(plines[:, None], plines[None, :])
+        else:
+            self._vertex_edge_min = self._edge_edge_min = np.zeros((0, 0))
         self._outer = part.outer
 
     # -- contacts ----------------------------------------------------------------
@@ -302,15 +310,24 @@ class ContactBuilder:
         if len(k):
             if cd.contact.kind is ContactKind.VERTEX_EDGE:
                 feature = shapely.linestrings([cd.U0, cd.U0 + cd.e])
+                ends = np.array([cd.U0, cd.U0 + cd.e])
                 reach = self._edge_reach[cd.part_vertex, j]
+                inner = self._vertex_edge_min[cd.part_vertex, j]
             else:
                 feature = shapely.points(cd.U0)
+                ends = cd.U0[None, :]
                 t = cd.part_vertex
                 reach = np.maximum(self._edge_reach[t, j], self._edge_reach[int(P.next[t]), j])
+                inner = self._edge_edge_min[t, j]
             dist = shapely.distance(self._lines[edges], feature)
             dk = np.zeros(len(E))
             dk[edges] = dist
-            near = dk[k] <= reach + 2 * self.tol.position
+            # the farthest the obstacle edge gets from the contact feature (end point to end point)
+            far = np.zeros(len(E))
+            for q in (E.points[edges], E.points[E.next[edges]]):
+                far[edges] = np.maximum(far[edges], np.hypot(*(q[:, None, :] - ends[None, :, :]).transpose(2, 0, 1)).max(axis=1))
+            slack = 2 * self.tol.position
+            near = (dk[k] <= reach + slack) & (far[k] >= inner - slack)
             j, k = j[near], k[near]
         w0 = self.pw[j]
         d = self.ed[k]
