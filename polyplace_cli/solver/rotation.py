@@ -117,7 +117,7 @@ def _sweep_contact(builder: ContactBuilder, cd: ContactData, lo: float, hi: floa
     if not arcs:
         return [], []
     sw = ContactSweep(builder, cd, tol)
-    events = sw.pair_events()
+    events = sw.pair_events(arcs)
     faces, verts = [], []
     for a, b in arcs:
         leaves = sw.sweep(a, b, events)

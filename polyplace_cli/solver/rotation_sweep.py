@@ -33,7 +33,7 @@ import numpy as np
 from ..geometry import Tolerance
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_types import Curve, CurveKind, Face
-from .trig import cs_cross, cs_roots, trig2_roots
+from .trig import cs_cross, cs_eval, cs_roots, trig2_roots
 
 __all__ = ["ContactSweep", "ZERO", "ONE"]
 
@@ -97,8 +97,13 @@ class ContactSweep:
             return nv / dv
 
     # -- critical angles ---------------------------------------------------------
-    def pair_events(self) -> tuple[np.ndarray, np.ndarray]:
-        """``(pair, theta)`` of every pair event (see the module's docstring)."""
+    def pair_events(self, arcs=None) -> tuple[np.ndarray, np.ndarray]:
+        """``(pair, theta)`` of every pair event (see the module's docstring).
+
+        With ``arcs`` (the angle intervals that will be swept), the crossings of
+        two bounds of a pair are computed only for the sign of its D that
+        occurs there: a pair whose D keeps its sign over the arcs needs half.
+        """
         K = self.K
         if K == 0:
             return np.zeros(0, dtype=int), np.zeros(0)
@@ -115,15 +120,36 @@ class ContactSweep:
             owner += [np.repeat(np.arange(K), 4)] * 2
         i1, t1 = cs_roots(np.concatenate(lin), self.tol.angle)
         p1 = np.concatenate(owner)[i1]
-        quad = []
+        # which signs of D occur over the arcs, per pair
+        need = np.ones((K, 2), dtype=bool)
+        if arcs:
+            need[:] = False
+            d_pairs, d_t = i1[i1 < K], t1[i1 < K]
+            for a, b in arcs:
+                mid = 0.5 * (a + b)
+                sg = np.sign(cs_eval(self.D, mid))
+                need[:, 0] |= sg < 0
+                need[:, 1] |= sg > 0
+                inside = np.zeros(K, dtype=bool)
+                tt = a + np.mod(d_t - a, 2 * math.pi)
+                inside[d_pairs[tt <= b]] = True
+                need[inside] = True
+        quad, owners = [], []
         for sidx in (0, 1):
-            n = self._num[2:].reshape(K, 4, 2, 3)[:, :, sidx, :]
+            sel = np.flatnonzero(need[:, sidx])
+            if sel.size == 0:
+                continue
+            n = self._num[2:].reshape(K, 4, 2, 3)[sel, :, sidx, :]
+            Qs = Q[sel]
             for q in range(4):
                 for r in range(q + 1, 4):
-                    quad.append(cs_cross(n[:, q], Q[:, q], n[:, r], Q[:, r]))
+                    quad.append(cs_cross(n[:, q], Qs[:, q], n[:, r], Qs[:, r]))
+                    owners.append(sel)
+        if not quad:
+            return p1, t1
         i2, t2 = trig2_roots(np.concatenate(quad), self.tol.angle)
-        self.quartics += K * len(quad)
-        return np.concatenate([p1, i2 % K]), np.concatenate([t1, t2])
+        self.quartics += sum(len(x) for x in quad)
+        return np.concatenate([p1, np.concatenate(owners)[i2]]), np.concatenate([t1, t2])
 
     def relevant_events(self, pairs: np.ndarray, thetas: np.ndarray, lo: float, hi: float) -> np.ndarray:
         """The pair events in ``[lo, hi]`` that matter: those next to an angle range where their pair blocks.
