@@ -10,60 +10,31 @@ Glossary:
   the outline of a part (or sheet), the rings of odd depth directly inside
   are its holes, and a ring inside a hole is a part of its own.
 
-``assemble`` runs once at the nesting tolerance and once finer for the true
-area. The nesting polygon is made conservative by the pieces' flattening
-bound (``pieces``): a part's polygon is united with a band of width ``tol``
-around every curved piece of its boundary, so it contains the true outline
-and lies inside the true holes while straight edges stay exact; a sheet's
-polygon has the same band taken away.
+Rings come from closed curves (``rings``) and from the faces of the chains
+(``chains``). The nesting polygon is made conservative by the pieces'
+flattening bound (``pieces``): a part's polygon is united with the band of
+every curved piece of its boundary (tangent triangles on arcs, a band of
+width ``tol`` on splines), so it contains the true outline and lies inside
+the true holes while straight edges stay exact; a sheet's polygon has the
+bands taken away. The true area is exact from the pieces' integrals, or
+(``regions_with_area``) from a finer flattening where it cannot be.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
-from shapely.geometry import LineString, MultiPolygon, Point, Polygon
+from shapely.geometry import Polygon
 from shapely.validation import explain_validity
 
 from ..errors import GeometryError, InputError
-from .pieces import Piece
+from .chains import ChainReader
 from .report import ReadReport
+from .rings import Curve, Ring, flatten, fmt, ring_polygon
 
 __all__ = ["Curve", "Region", "assemble", "regions_with_area"]
-
-
-@dataclass
-class Curve:
-    """The pieces of one original entity, with what names it in messages."""
-
-    pieces: list[Piece]
-    closed: bool
-    #: indices of the curve's entities in the file's spec list
-    specs: tuple[int, ...]
-    label: str
-    #: a layer (DXF) or stroke colour (SVG): frames are told apart by it
-    group: str = ""
-    #: a HATCH boundary: used only where no outline covers it
-    fallback: bool = False
-
-
-@dataclass
-class _Ring:
-    poly: Polygon
-    labels: list[str]
-    specs: set[int]
-    #: regions that hold the curved pieces between their vertices (see pieces.Piece.band)
-    curved: list
-    group: str
-    fallback: bool = False
-    depth: int = 0
-    parent: int | None = None
-    order: int = 0
-    #: the ring's true area from the exact piece integrals, when known
-    exact: float | None = None
 
 
 @dataclass
@@ -81,89 +52,7 @@ class Region:
     exact: bool = False
 
 
-def _fmt(p) -> str:
-    return f"({p[0]:.6g}, {p[1]:.6g})"
-
-
-@dataclass
-class _Flat:
-    """A curve flattened: its polyline, the bands of its curved pieces, exact area terms."""
-
-    pts: np.ndarray
-    bands: list
-    #: ∫ x dy - y dx along the whole curve, in the direction of ``pts`` (exact)
-    integral: float
-    #: (polyline, exact integral) of each curved piece, both in the direction of ``pts``
-    arcs: list
-
-
-def _shoelace2(q: np.ndarray) -> float:
-    return float(np.sum(q[:-1, 0] * q[1:, 1] - q[1:, 0] * q[:-1, 1]))
-
-
-def _flatten(curve: Curve, tol: float, bands: bool = True) -> _Flat:
-    """The curve's polyline, each piece turned to continue from the last."""
-    pts, out_bands, arcs = [], [], []
-    total = 0.0
-    signs = []
-    for i, piece in enumerate(curve.pieces):
-        q = piece.flatten(tol)
-        sign = 1.0
-        if i == 1 and len(curve.pieces) > 1:
-            first = pts[0]
-            ends = (first[0], first[-1])
-            if min(np.hypot(*(q[0] - e)) for e in ends) > min(np.hypot(*(q[-1] - e)) for e in ends):
-                q, sign = q[::-1], -1.0
-            if np.hypot(*(first[-1] - q[0])) > np.hypot(*(first[0] - q[0])):
-                pts[0] = first[::-1]
-                signs[0] = -signs[0]
-                total = -total
-                if arcs and arcs[0][2] == 0:
-                    arcs[0] = (arcs[0][0][::-1], -arcs[0][1], 0)
-        elif i > 1 and np.hypot(*(pts[-1][-1] - q[0])) > np.hypot(*(pts[-1][-1] - q[-1])):
-            q, sign = q[::-1], -1.0
-        integral = sign * piece.integral()
-        total += integral
-        signs.append(sign)
-        if piece.curved:
-            if bands:
-                out_bands.append(piece.band(q, tol))
-            arcs.append((q, integral, i))
-        pts.append(q if i == 0 else q[1:])
-    return _Flat(np.vstack(pts), out_bands, total, arcs)
-
-
-def _ring_polygon(pts: np.ndarray) -> Polygon:
-    if len(pts) > 1 and np.allclose(pts[0], pts[-1], rtol=0, atol=0):
-        pts = pts[:-1]
-    return Polygon(pts) if len(pts) >= 3 else Polygon()
-
-
-def _face_area(shell: Polygon, arcs: list) -> float | None:
-    """The true area of a face of the chains: its polygon's plus what each curved piece adds to its chords.
-
-    A piece is found on the face's ring by an inner vertex of its flattening
-    (those are never moved by closing gaps); one of a single chord has no
-    inner vertex and is left at its chord (it is within the chord tolerance).
-    """
-    ring = np.asarray(shell.exterior.coords)[:-1]
-    index = {(float(x), float(y)): k for k, (x, y) in enumerate(ring)}
-    n = len(ring)
-    area2 = _shoelace2(np.vstack([ring, ring[:1]]))
-    for q, integral in arcs:
-        if len(q) < 3:
-            continue
-        k = index.get((float(q[1][0]), float(q[1][1])))
-        if k is None:
-            continue
-        nxt = ring[(k + 1) % n]
-        forward = np.hypot(*(nxt - q[2])) <= np.hypot(*(nxt - q[0]))
-        extra = integral - _shoelace2(q)
-        area2 += extra if forward else -extra
-    return abs(area2) / 2
-
-
-class _Assembler:
+class _Assembler(ChainReader):
     def __init__(self, curves: list[Curve], *, tol: float, gap: float, where: str,
                  report: ReadReport, role: str, frame: str, bands: bool = True) -> None:
         self.bands = bands
@@ -176,9 +65,9 @@ class _Assembler:
         self.frame = frame
 
     # -- rings ------------------------------------------------------------------
-    def _closed_ring(self, c: Curve) -> _Ring | None:
-        f = _flatten(c, self.tol, self.bands)
-        poly = _ring_polygon(f.pts)
+    def _closed_ring(self, c: Curve) -> Ring | None:
+        f = flatten(c, self.tol, self.bands)
+        poly = ring_polygon(f.pts)
         exact = abs(f.integral) / 2
         if not poly.is_empty and not poly.is_valid:
             poly = self._repair_self_intersection(poly, c.label)
@@ -186,7 +75,7 @@ class _Assembler:
         if poly.is_empty or poly.area <= self.gap * max(poly.length, self.gap) * 0.5:
             self.report.skip("contour", "degenerate (no area)")
             return None
-        return _Ring(poly, [c.label], set(c.specs), f.bands, c.group, c.fallback, exact=exact)
+        return Ring(poly, [c.label], set(c.specs), f.bands, c.group, c.fallback, exact=exact)
 
     def _repair_self_intersection(self, poly: Polygon, label: str) -> Polygon:
         why = explain_validity(poly)
@@ -205,130 +94,7 @@ class _Assembler:
         raise GeometryError(f"{self.where}: {label} crosses itself ({why}) into {len(polys)} loops "
                             f"of comparable size; redraw it as separate closed contours")
 
-    def _snap_ends(self, open_curves: list[tuple[Curve, np.ndarray]]) -> None:
-        """Move chain ends that lie within the gap tolerance onto their common mean."""
-        if not open_curves:
-            return
-        ends = np.array([q for _, pts in open_curves for q in (pts[0], pts[-1])])
-        tree = shapely.STRtree(shapely.points(ends))
-        pairs = tree.query(shapely.points(ends), predicate="dwithin", distance=self.gap)
-        parent = list(range(len(ends)))
-
-        def find(i: int) -> int:
-            while parent[i] != i:
-                parent[i] = parent[parent[i]]
-                i = parent[i]
-            return i
-
-        for a, b in zip(*pairs):
-            ra, rb = find(int(a)), find(int(b))
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-        groups: dict[int, list[int]] = {}
-        for i in range(len(ends)):
-            groups.setdefault(find(i), []).append(i)
-        worst, where, closed = 0.0, None, 0
-        for idx in groups.values():
-            if len(idx) < 2:
-                continue
-            mean = ends[idx].mean(axis=0)
-            spread = float(np.max(np.hypot(*(ends[idx] - mean).T))) * 2
-            if spread > 0:
-                closed += 1
-                if spread > worst:
-                    worst, where = spread, mean
-            for i in idx:
-                _, pts = open_curves[i // 2]
-                pts[0 if i % 2 == 0 else -1] = mean
-        if closed and worst > 1e-9 * max(1.0, float(np.abs(ends).max())):
-            self.report.repair(f"{self.where}: closed {closed} gap(s) between pieces, the widest "
-                               f"{worst:.3g} at {_fmt(where)}")
-
-    def _chain_rings(self, open_curves: list[Curve]) -> list[_Ring]:
-        if not open_curves:
-            return []
-        flat = []
-        arcs = []  # (polyline, exact integral) of every curved piece of the chains
-        for c in open_curves:
-            f = _flatten(c, self.tol, self.bands)
-            flat.append((c, f.pts, f.bands))
-            arcs += [(q, integral) for q, integral, _ in f.arcs]
-        self._snap_ends([(c, pts) for c, pts, _ in flat])
-        lines = [LineString(pts) for _, pts, _ in flat if len(pts) >= 2 and LineString(pts).length > 0]
-        if not lines:
-            return []
-        noded = shapely.union_all(shapely.MultiLineString(lines) if len(lines) > 1 else lines[0])
-        faces, cuts, dangles, invalid = shapely.polygonize_full([noded])
-        rings = []
-        mids = shapely.points([pts[len(pts) // 2] if len(pts) > 2 else (pts[0] + pts[-1]) / 2
-                               for _, pts, _ in flat])
-        face_list = [f for f in getattr(faces, "geoms", []) if f.area > 0]
-        for f in face_list:
-            shell = Polygon(f.exterior)
-            if shell.area <= self.gap * shell.length * 0.5:
-                self.report.skip("sliver", "face thinner than the gap tolerance between pieces")
-                continue
-            near = np.nonzero(shapely.dwithin(mids, shell.exterior, self.gap * 2 + 1e-12))[0]
-            members = [flat[i] for i in near]
-            rings.append(_Ring(shell, [m[0].label for m in members][:6], set().union(*(m[0].specs for m in members)),
-                               [q for m in members for q in m[2]], members[0][0].group if members else "",
-                               all(m[0].fallback for m in members) if members else False,
-                               exact=_face_area(shell, arcs)))
-        leftovers = [g for coll in (cuts, dangles, invalid) for g in getattr(coll, "geoms", []) if g.length > 0]
-        if leftovers:
-            rings.extend(self._close_or_report(leftovers, flat, mids))
-        return rings
-
-    def _close_or_report(self, leftovers, flat, mids) -> list[_Ring]:
-        """Open chains: closed when the gap is small against the chain (unambiguous), else reported."""
-        merged = shapely.line_merge(shapely.union_all(leftovers))
-        lines_all = np.array([LineString(pts) if len(pts) >= 2 else LineString([pts[0], pts[0]])
-                              for _, pts, _ in flat])
-        out = []
-        for chain in getattr(merged, "geoms", [merged]):
-            if chain.is_empty or chain.length <= 0:
-                continue
-            a, b = np.array(chain.coords[0]), np.array(chain.coords[-1])
-            near = [i for i in np.nonzero(shapely.dwithin(lines_all, chain, self.gap * 2 + 1e-12))[0]
-                    if chain.buffer(self.gap * 2 + 1e-12).covers(shapely.get_point(lines_all[i], 0))
-                    or chain.buffer(self.gap * 2 + 1e-12).covers(shapely.get_point(lines_all[i], -1))]
-            labels = [flat[i][0].label for i in near]
-            gapw = float(np.hypot(*(a - b)))
-            if chain.is_ring or (len(chain.coords) >= 4 and 0 < gapw <= 0.01 * chain.length
-                                  and not self._other_ends_near(a, b, leftovers, chain)):
-                poly = Polygon(chain.coords)
-                if poly.is_valid and poly.area > self.gap * chain.length:
-                    if gapw > 0:
-                        self.report.repair(f"{self.where}: closed an open chain of {len(labels)} piece(s) "
-                                           f"({', '.join(labels[:3])}) across a gap of {gapw:.3g} from "
-                                           f"{_fmt(a)} to {_fmt(b)}")
-                    else:
-                        self.report.warn(f"{self.where}: read a closed chain of {len(labels)} piece(s) "
-                                         f"({', '.join(labels[:3])}) that is not a face of the others, at {_fmt(a)}")
-                    out.append(_Ring(poly, labels[:6], set().union(*(flat[i][0].specs for i in near)),
-                                     [q for i in near for q in flat[i][2]],
-                                     flat[near[0]][0].group if len(near) else ""))
-                    continue
-            self.report.skip("open chain", "not closed: left out")
-            self.report.warn(f"{self.where}: left out an open chain of {len(labels)} piece(s) "
-                             f"({', '.join(labels[:3])}{', …' if len(labels) > 3 else ''}) from {_fmt(a)} "
-                             f"to {_fmt(b)}, gap {gapw:.3g}")
-        return out
-
-    @staticmethod
-    def _other_ends_near(a, b, leftovers, chain) -> bool:
-        r = float(np.hypot(*(a - b)))
-        for g in leftovers:
-            for p in (g.coords[0], g.coords[-1]):
-                p = np.array(p)
-                if g.equals(chain):
-                    continue
-                if min(np.hypot(*(p - a)), np.hypot(*(p - b))) < r * 0.999 and not chain.distance(Point(p)) < 1e-12:
-                    return True
-        return False
-
-    # -- nesting -----------------------------------------------------------------
-    def _dedupe(self, rings: list[_Ring]) -> list[_Ring]:
+    def _dedupe(self, rings: list[Ring]) -> list[Ring]:
         """A contour drawn twice is cut twice: keep one, report the other."""
         if len(rings) < 2:
             return rings
@@ -350,7 +116,7 @@ class _Assembler:
                                        f"(drawn twice, would be cut twice); read once")
         return [r for k, r in enumerate(rings) if k not in drop]
 
-    def _nest(self, rings: list[_Ring]) -> list[_Ring]:
+    def _nest(self, rings: list[Ring]) -> list[Ring]:
         rings.sort(key=lambda r: -r.poly.area)
         polys = [r.poly for r in rings]
         tree = shapely.STRtree(polys)
@@ -362,7 +128,7 @@ class _Assembler:
             r.depth = 0 if r.parent is None else rings[r.parent].depth + 1
         return rings
 
-    def _inside(self, inner: _Ring, outer: _Ring) -> bool:
+    def _inside(self, inner: Ring, outer: Ring) -> bool:
         a, b = inner.poly, outer.poly
         if not a.boundary.intersects(b.boundary):
             return b.contains(a.representative_point())
@@ -380,21 +146,21 @@ class _Assembler:
         x = a.boundary.intersection(b.boundary)
         p = shapely.get_coordinates(x)[0]
         raise GeometryError(
-            f"{self.where}: {self._name(inner)} crosses {self._name(outer)} at {_fmt(p)}: "
+            f"{self.where}: {self._name(inner)} crosses {self._name(outer)} at {fmt(p)}: "
             f"{common:.6g} of its area {a.area:.6g} lies inside; a hole must lie inside its outline"
         )
 
-    def _sliver(self, inner: _Ring, outer: _Ring, area: float, side: str) -> None:
+    def _sliver(self, inner: Ring, outer: Ring, area: float, side: str) -> None:
         p = shapely.get_coordinates(inner.poly.boundary.intersection(outer.poly.boundary))
-        at = f" at {_fmt(p[0])}" if len(p) else ""
+        at = f" at {fmt(p[0])}" if len(p) else ""
         self.report.repair(f"{self.where}: {self._name(inner)} crosses {self._name(outer)}{at} by a sliver "
                            f"of area {area:.3g} (within the gap tolerance): read as touching it from {side}")
 
     @staticmethod
-    def _name(r: _Ring) -> str:
+    def _name(r: Ring) -> str:
         return r.labels[0] if len(r.labels) == 1 else f"the contour of {', '.join(r.labels[:3])}"
 
-    def _drop_frame(self, rings: list[_Ring]) -> list[_Ring]:
+    def _drop_frame(self, rings: list[Ring]) -> list[Ring]:
         """A rectangle drawn around every other contour, in a layer/colour of its own, is a sheet frame.
 
         Contours of the frame's layer or colour directly inside it (defects
@@ -425,10 +191,10 @@ class _Assembler:
                            f"sheet frame, not a part (sheet_frame='keep' keeps it)")
         self.report.skip("sheet frame", "rectangle around all parts", 1 + len(mine))
         keep = [r for k, r in enumerate(rings) if r is not f and k not in mine]
-        return self._nest([_Ring(r.poly, r.labels, r.specs, r.curved, r.group, r.fallback, exact=r.exact)
+        return self._nest([Ring(r.poly, r.labels, r.specs, r.curved, r.group, r.fallback, exact=r.exact)
                            for r in keep])
 
-    def _use_fallbacks(self, rings: list[_Ring]) -> list[_Ring]:
+    def _use_fallbacks(self, rings: list[Ring]) -> list[Ring]:
         """HATCH boundaries count only where no outline ring coincides with them."""
         outlines = [r for r in rings if not r.fallback]
         out = list(outlines)
