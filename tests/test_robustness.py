@@ -39,10 +39,9 @@ runner = CliRunner()
 #: infinite DXF coordinates, a 1e-9 part, 5,000 nested <g>, self-inserting and 40-deep blocks
 #: unnamed, a CIRCLE without its centre, an entity without a layer, scale(nan), a 10^8 <use>
 #: fan-out (was: killed after 90 s at 700 MB), messages of two lines, ezdxf log lines on stderr.
-KNOWN_BUGS = {
-    "dxf-sheet-1e9": "solver/contacts.part_edges: on a 1e9 sheet the tolerance (for_bounds) exceeds the washer's "
-                     "edges, none is left and np.concatenate([]) raises ValueError (exit 3)",
-}
+KNOWN_BUGS: dict[str, str] = {}
+# fixed: dxf-sheet-1e9 (solver/contacts.part_edges dropped every edge shorter than the tolerance,
+# which on a 1e9 sheet is longer than a washer's edges: exit 3)
 
 
 def _case_params():

@@ -26,10 +26,16 @@ __all__ = ["PartEdges", "ObstacleEdges", "ContactSegments", "part_edges", "obsta
 _CROSS_SLACK = 1e-9
 
 
+#: edges shorter than this share of the position tolerance are repeated vertices. Not the
+#: tolerance itself: on a 1e9 mm sheet the tolerance (1e-9 of the diameter) is longer than a
+#: small part's edges, and they must stay (the corpus case dxf-sheet-1e9).
+_REPEATED = 1e-6
+
+
 def _dedupe(ring: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     """Drop repeated consecutive vertices (zero-length edges); also the kept vertices' indices."""
     orig = np.arange(len(ring))
-    keep = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T) > eps
+    keep = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T) > _REPEATED * eps
     return ring[keep], orig[keep]
 
 
@@ -78,6 +84,10 @@ def part_edges(part: Shape, angle: float, eps: float) -> PartEdges:
         prevs.append(np.roll(pts, 1, axis=0))
         rings.append(np.full(len(pts), r))
         idx.append(keep_idx)
+    if not starts:
+        z = np.zeros((0, 2))
+        zi = np.zeros(0, dtype=int)
+        return PartEdges(z, z, z, zi, zi)
     return PartEdges(
         np.concatenate(starts), np.concatenate(ends), np.concatenate(prevs),
         np.concatenate(rings), np.concatenate(idx),
