@@ -15,7 +15,7 @@ from polyplace_cli.geometry import Shape, Tolerance, rotation_matrix
 from polyplace_cli.solver import ContactKind, ObstacleSet, bottom_left, free_space
 from polyplace_cli.solver.rotation import bottom_left_rotating, rotational_free_space
 
-from shapes import rect, star, star_polygons
+from shapes import frame, rect, star, star_polygons
 
 RNG_SEED = 0
 
@@ -234,6 +234,19 @@ def test_slot_that_fits_only_aligned():
     inside = [s for s in sl.segments if 1.5 - 1e-9 <= s.start[1] <= 1.5 + 1e-9]
     assert inside, sl.segments
     assert_slice_equals_fixed(rfs, part, obs, 0.05, tol)
+
+
+@pytest.mark.parametrize("part_in_part,pieces", [pytest.param(True, 2, id="part-in-part: the hole is a piece"),
+                                                 pytest.param(False, 1, id="no part-in-part: the hole is filled")])
+def test_hole_of_a_placed_part(part_in_part, pieces):
+    part = star(3, 0.3, 0.7, 0.2)
+    obs = ObstacleSet(rect(0, 0, 5, 4), (frame(3.0, 2.0).translated(0.5, 0.5),), part_in_part=part_in_part)
+    tol = tol_for(obs)
+    rfs = rotational_free_space(part, obs, tol)
+    for theta in (0.3, 2.0):
+        sl, _ = assert_slice_equals_fixed(rfs, part, obs, theta, tol)
+        assert len(sl.regions) == pieces
+    assert_triple_contacts_hold(rfs, part, obs, tol)
 
 
 # -- bottom-left ----------------------------------------------------------------------
