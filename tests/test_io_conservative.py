@@ -74,9 +74,11 @@ def _assert_conservative(shape, outer_pts, hole_pts, tol, scale, slack=2.0):
         true_hole = shapely.Polygon(hole_pts).buffer(1e-6 * scale)  # the dense samples cut chords too
         for h in shape.holes:
             assert shapely.covers(true_hole, shapely.points(h)).all()
-    # and tight: arcs come within 2 chord tolerances; spline bands have mitred corners (up to 4 t)
-    d = shapely.LineString(np.vstack([outer_pts, outer_pts[:1]])).hausdorff_distance(shapely.LinearRing(shape.outer))
-    assert d <= slack * tol + eps
+    # and tight: every vertex within 2 chord tolerances of the true outline (spline bands have mitred
+    # corners, up to 4 t); one-sided, as a notch narrower than 2 t is rightly bridged
+    true = shapely.LineString(np.vstack([outer_pts, outer_pts[:1]]))
+    d = shapely.distance(shapely.points(shape.outer), true).max()
+    assert d <= slack * tol + 1e-6 * scale
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
