@@ -19,6 +19,9 @@ from hypothesis import strategies as st
 from polyplace_cli.errors import GeometryError
 from polyplace_cli.io import read_file, read_parts, read_sheets
 
+#: hypothesis runs the same examples every time (a CI run never depends on luck)
+FIXED = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
 
 def _save(doc, tmp_path, name="p.dxf"):
     doc.header["$INSUNITS"] = 4
@@ -81,7 +84,7 @@ def _assert_conservative(shape, outer_pts, hole_pts, tol, scale, slack=2.0):
     assert d <= slack * tol + 1e-6 * scale
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, **FIXED)
 @given(r=st.floats(0.5, 400), hole=st.floats(0.1, 0.8), chord=st.sampled_from([0.01, 0.05, 0.3]))
 def test_circle_with_hole_is_conservative(tmp_path, r, hole, chord):
     doc = ezdxf.new("R2000")
@@ -93,7 +96,7 @@ def test_circle_with_hole_is_conservative(tmp_path, r, hole, chord):
     assert part.area == pytest.approx(math.pi * (r * r - (r * hole * 0.85) ** 2), rel=2e-5)
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, **FIXED)
 @given(a=st.floats(1, 300), ratio=st.floats(0.05, 1.0), rot=st.floats(0, math.pi), chord=st.sampled_from([0.005, 0.05]))
 def test_ellipse_is_conservative(tmp_path, a, ratio, rot, chord):
     doc = ezdxf.new("R2000")
@@ -103,7 +106,7 @@ def test_ellipse_is_conservative(tmp_path, a, ratio, rot, chord):
     assert part.area == pytest.approx(math.pi * a * a * ratio, rel=2e-5)
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=12, **FIXED)
 @given(seed=st.integers(0, 10_000), chord=st.sampled_from([0.01, 0.1]))
 def test_closed_spline_is_conservative(tmp_path, seed, chord):
     rng = np.random.default_rng(seed)
@@ -122,7 +125,7 @@ def test_closed_spline_is_conservative(tmp_path, seed, chord):
     _assert_conservative(part.shape, _true_points(s), None, chord, 100, slack=5.0)
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=15, **FIXED)
 @given(w=st.floats(5, 200), h=st.floats(5, 200), b=st.floats(-2.0, 2.0), chord=st.sampled_from([0.01, 0.05]))
 def test_bulged_polyline_is_conservative(tmp_path, w, h, b, chord):
     """A rectangle whose right side is an arc of any bulge, convex or concave."""

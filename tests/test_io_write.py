@@ -18,6 +18,9 @@ from polyplace_cli.geometry import apply_matrix
 from polyplace_cli.io import read_file, read_layout_json, read_parts, read_sheets, write_layout
 from polyplace_cli.model import Layout, Placement, Sheet, SheetLayout, Unplaced
 
+#: hypothesis runs the same examples every time (a CI run never depends on luck)
+FIXED = dict(deadline=None, derandomize=True, suppress_health_check=[HealthCheck.function_scoped_fixture])
+
 
 @pytest.fixture
 def parts(tmp_path):
@@ -281,7 +284,7 @@ def test_an_interrupt_leaves_the_previous_set(parts, tmp_path, monkeypatch):
     assert json.loads((out / "layout.json").read_text())["stats"]["placed"] == 3
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=12, **FIXED)
 @given(angle=st.floats(0, 360), mirrored=st.booleans(), x=st.floats(-500, 500), y=st.floats(-500, 500))
 def test_any_placement_round_trips_through_ezdxf(parts, tmp_path_factory, angle, mirrored, x, y):
     """A random placement: the INSERT exploded by ezdxf puts every key point where the matrix says."""
