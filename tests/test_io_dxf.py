@@ -376,3 +376,22 @@ def test_a_degenerate_tiny_drawing_is_refused(tmp_path):
     rect(msp, 0, 0, 1e-9, 1e-9)
     with pytest.raises(InputError, match=r"tiny\.dxf: the drawing is only .* across: degenerate"):
         read_parts(save(doc, tmp_path / "tiny.dxf"))
+
+
+def test_many_small_contours_read_quickly_and_small(tmp_path):
+    """1,000 circles: the drawing's extent came from flattening each closed circle at a 1e-9 tolerance
+    (20,000 points each, 680 MB); now from its quarter points."""
+    import resource
+    import time
+
+    doc, msp = new()
+    for i in range(1000):
+        msp.add_circle((i * 3.0, 0), 1)
+    path = save(doc, tmp_path / "circles.dxf")
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    t0 = time.process_time()
+    parts = read_parts(path)
+    assert len(parts) == 1000
+    assert time.process_time() - t0 < 20
+    grown_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+    assert grown_mb < 200, f"{grown_mb:.0f} MB more for 1,000 circles"

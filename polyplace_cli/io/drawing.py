@@ -61,11 +61,8 @@ class Drawing:
         return bool(pieces)
 
     def extent(self) -> float:
-        """The diameter of the bounding box of all curves (coarsely flattened)."""
-        pts = []
-        for c in self.curves:
-            for p in c.pieces:
-                pts.append(p.flatten(float("inf")) if not p.curved else _coarse(p))
+        """The diameter of the bounding box of all curves (roughly: it sets default tolerances)."""
+        pts = [_rough(p) for c in self.curves for p in c.pieces]
         if not pts:
             return 0.0
         a = np.vstack(pts)
@@ -73,8 +70,16 @@ class Drawing:
         return float(np.hypot(*(hi - lo)))
 
 
-def _coarse(p) -> np.ndarray:
-    try:
-        return p.flatten(max(1e-9, float(np.hypot(*(p.end - p.start))) * 0.1 + 1e-9))
-    except Exception:  # noqa: BLE001
-        return np.array([p.start, p.end])
+def _rough(p) -> np.ndarray:
+    """A few points whose box is about the piece's: its ends, an arc's quarter points, control points."""
+    from .pieces import Arc, Bezier, EllipseArc, SplinePiece
+
+    if isinstance(p, Arc):
+        return p.flatten(p.radius)
+    if isinstance(p, EllipseArc):
+        return p.flatten(float(np.hypot(*p.major)) or 1.0)
+    if isinstance(p, Bezier):
+        return p.points
+    if isinstance(p, SplinePiece):
+        return np.asarray([(q[0], q[1]) for q in p.tool.control_points], dtype=float)
+    return np.array([p.start, p.end], dtype=float)
