@@ -178,3 +178,18 @@ def test_reading_many_small_contours_stays_small(tmp_path):
     assert run.returncode == 0, run.stderr
     assert len(json.loads(run.stdout)["files"][0]["parts"]) == 1000
     assert run.maxrss_mb < 400, f"peak {run.maxrss_mb:.0f} MB for 1,000 circles"
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="nesting/solver: a circle of 100,000 vertices and diameter 800 is "
+                   "'no feasible placement at its allowed angles on any sheet' on a 1000 x 1000 sheet at angle "
+                   "0 (60,000 vertices are placed; bisect between): the part fits with 100 mm to spare")
+def test_a_part_of_100k_vertices_that_fits_is_placed(tmp_path):
+    import polyplace_cli
+    from polyplace_cli.model import NestOptions, Rotations
+
+    f = tmp_path / "disc.dxf"
+    f.write_bytes(corpus.case("dxf-100k-vertices").files["m.dxf"](tmp_path))
+    layout = polyplace_cli.nest(["1000x1000"], [str(f)], NestOptions(rotations=Rotations.of([0]), evaluations=0))
+    assert not layout.unplaced, layout.unplaced[0].reason
+    assert len(layout.placements) == 1
