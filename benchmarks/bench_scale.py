@@ -195,8 +195,8 @@ def markdown(res: dict, args) -> str:
     lines += table(res["holes"], "holes")
     lines += ["", "### Vertices", "", f"A wavy closed outline of v vertices (60 mm across) × {VERTEX_COPIES} on a 400 × 400 sheet:", ""]
     lines += table(res["vertices"], "vertices")
-    if res.get("notes"):
-        lines += ["", *res["notes"]]
+    for note in res.get("notes", []):
+        lines += ["", note]
     return "\n".join(lines) + "\n"
 
 
