@@ -293,24 +293,22 @@ def faults_markdown(f: dict) -> str:
              "| --time-limit s | wall s | reported s | evaluations | within max(1 s, 5 %) |", "|---:|---:|---:|---:|---|"]
     lines += [f"| {r['limit']:g} | {r['wall']:.2f} | {r['reported']:.2f} | {r['evaluations']} | "
               f"{'yes' if r['within'] else '**no**'} |" for r in tl]
-    lines += ["", "Past the constructive pass the reported seconds stay within the limit (29.4 of 30, 58.8 of 60 in "
-              "the run above); the process's wall clock exceeds them by the time before `nest_command` starts its "
-              "clock (Python's start and the imports: 2.4-3 s on this loaded machine), so a 30 s "
-              "limit ended after 32.8 s, outside max(1 s, 5 %). Counting from the process start "
-              "(`cli/nest_cmd.nest_command`'s `started`) would close that.",
-              "", "A limit shorter than the constructive pass is not honoured: the pass ignores the deadline "
-              "(`nesting/budget.Budget.tick(hard=False)`; strict xfail "
-              "`test_a_time_limit_shorter_than_the_constructive_pass_is_honoured`).", "",
+    lines += ["", "The reported seconds stay within the limit, the constructive pass included (since 9bd2916: a "
+              "limit shorter than the pass ends it, the parts not reached listed as unplaced, hence exit 1 at 2 and "
+              "5 s). The process's wall clock exceeds them by the time before `nest_command` starts its clock "
+              "(Python's start and the imports: 2.2-3 s on this loaded machine), so only limits of about 45 s and "
+              "more end within max(1 s, 5 %) of the wall clock. Counting from the process's start "
+              "(`cli/nest_cmd.nest_command`'s `started`) would close that.", "",
               f"**Determinism**: {d['runs']} runs of `nest strip:150` on 6 random part types (seed 7, "
               "`--evaluations 400`, `--rotations 8`, `--spacing 1`):", "",
               "| runs | layout.json equal (timing aside) | SVG equal | DXF byte-equal | DXF equal but for ezdxf's stamps |",
               "|---:|---:|---:|---:|---:|",
               f"| {d['runs']} | {d['layout_json_same']} | {d['svg_same']} | {d['dxf_same']} | {d['dxf_same_sans_stamps']} |",
-              "", "DXF files differ only in what ezdxf writes on every save ($TDCREATE/$TDUPDATE, random "
-              "$FINGERPRINTGUID/$VERSIONGUID, an `ezdxf @ <time>` XDATA string): `io/dxf_write.sheet_dxf` "
-              "(strict xfail `test_same_seed_and_evaluations_give_the_same_dxf_bytes`).", "",
-              "**Ctrl+C** on `nest` with `--time-limit 600`, sent 12 s in (constructive pass done), then a second "
-              "one after the gap given:", "",
+              "", "Before 92a3cdb no two DXF files were equal (ezdxf's $TDCREATE/$TDUPDATE, random GUIDs and an "
+              "`ezdxf @ <time>` string); now they are byte for byte "
+              "(`test_same_seed_and_evaluations_give_the_same_dxf_bytes`).", "",
+              "**Ctrl+C** on `nest` with `--time-limit 600`, sent 12 s in, then a second "
+              "one after the gap given (two benchmarks shared the machine, so the pass was not always done at 12 s: exit 1, the rest listed as unplaced):", "",
               "| second SIGINT after s | exit | s to exit | said so | layout.json | check | temporaries left | traceback |",
               "|---|---:|---:|---|---|---|---|---|"]
     for t in f["sigint"]:
@@ -325,10 +323,9 @@ def faults_markdown(f: dict) -> str:
               "printed as 'Exception ignored … Traceback' while the run went on. `cli/nest_cmd._Interrupt`, strict "
               "xfail `test_a_second_sigint_during_a_long_c_call_still_ends_the_run`. In no trial was a file left "
               "half-written or a temporary left behind."]
-    lines += ["", "Writing is per file (`io/atomic.write_atomic`: a temporary in the same folder, fsync, "
-              "os.replace): a file is old or new, never half. The set is not: an interrupt between layout.json and "
-              "the sheet files leaves the new layout.json beside the previous run's sheets "
-              "(`io/layout_write.write_layout`, strict xfail `test_an_interrupt_between_files_leaves_one_runs_set`)."]
+    lines += ["", "Files are staged and moved into place with interrupts held (`io/layout_write.write_layout`, "
+              "since 92a3cdb; before, an interrupt between layout.json and the sheet files left the new layout.json "
+              "beside the previous run's sheets): `test_an_interrupt_between_files_leaves_one_runs_set`."]
     return "\n".join(lines) + "\n"
 
 
