@@ -168,10 +168,9 @@ def test_every_layout_checks_clean(tmp_path):
     assert COUNTS["parts"] > 40
 
 
-@pytest.mark.xfail(strict=True, reason="io: reading costs about 0.6 MB per contour (inspect of 1,000 r = 1 circles "
-                   "peaks at 680 MB, 4,000 at 2.5 GB; 20,000 circles end in MemoryError under 3 GB, exit 3 for "
-                   "inspect and a MemoryError traceback with exit 1 for nest)")
 def test_reading_many_small_contours_stays_small(tmp_path):
+    """Regression: reading cost 0.6 MB per contour (1,000 r = 1 circles peaked at 680 MB, 20,000 ran out of
+    3 GiB) until 70b7c33 took a drawing's extent from quarter points instead of a 1e-9 flattening."""
     f = tmp_path / "circles.dxf"
     f.write_bytes(corpus.dxf_text("".join(corpus.dxf_circle((i * 3.0, 0), 1) for i in range(1000))))
     run = corpus.run_cli(["inspect", str(f), "--json"], timeout=120, mem_mb=4096)
