@@ -47,7 +47,7 @@ class _Captured(logging.Handler):
     """ezdxf's log records while a file is read: they become report warnings, not stray stderr lines."""
 
     def __init__(self) -> None:
-        super().__init__(logging.INFO)
+        super().__init__(logging.WARNING)  # ezdxf's INFO chatter ("creating ACAD_COLOR …") is not for users
         self.messages: list[str] = []
 
     def emit(self, record: logging.LogRecord) -> None:
@@ -61,17 +61,14 @@ class _Captured(logging.Handler):
 def _capture_ezdxf_log():
     logger = logging.getLogger("ezdxf")
     handler = _Captured()
-    old = (logger.propagate, logger.level)
+    propagate = logger.propagate
     logger.addHandler(handler)
     logger.propagate = False
-    if logger.level == logging.NOTSET or logger.level > logging.INFO:
-        logger.setLevel(logging.INFO)
     try:
         yield handler.messages
     finally:
         logger.removeHandler(handler)
-        logger.propagate, _ = old
-        logger.setLevel(old[1])
+        logger.propagate = propagate
 
 
 def _load(path: Path, report: ReadReport):

@@ -26,8 +26,9 @@ from .native import EntitySpec, Unsupported
 
 __all__ = ["Piece", "Line", "Arc", "EllipseArc", "Bezier", "SplinePiece", "pieces_of", "MAX_SEGMENTS"]
 
-#: a ceiling on the segments of one piece, against absurd tolerances
-MAX_SEGMENTS = 20000
+#: a ceiling on the segments of one piece, against absurd tolerances (a 20 km circle at 0.05 mm);
+#: where it binds, arcs stay conservative through their tangent triangles and Béziers widen their band
+MAX_SEGMENTS = 4096
 _TAU = 2.0 * math.pi
 
 
@@ -226,6 +227,17 @@ class Bezier(Piece):
         pts[0], pts[-1] = self.start, self.end
         return pts
 
+    def band(self, pts: np.ndarray, tol: float):
+        """The chords widened by the proven deviation of this flattening (more than tol if capped)."""
+        from shapely.geometry import LineString
+
+        p = self.points
+        d = len(p) - 1
+        n = max(1, len(pts) - 1)
+        dd = p[:-2] - 2 * p[1:-1] + p[2:] if d >= 2 else np.zeros((1, 2))
+        dev = d * (d - 1) * float(np.hypot(dd[:, 0], dd[:, 1]).max()) / (8.0 * n * n)
+        return LineString(pts).buffer(max(tol, dev), cap_style="flat", join_style="mitre", mitre_limit=4.0)
+
     def integral(self) -> float:
         # x y' - y x' is a polynomial of degree 2d - 1: Gauss-Legendre with d + 1 nodes is exact
         p = self.points
@@ -268,6 +280,21 @@ class SplinePiece(Piece):
             except Exception:  # noqa: BLE001 - ezdxf raises on unclamped knots and the like
                 self._beziers = None
         self.curved = not (len(cps) == 2 or (len(cps) > 2 and _collinear(cps)))
+
+    def band(self, pts: np.ndarray, tol: float):
+        if not self._beziers:
+            return super().band(pts, tol)
+        import shapely
+
+        # the flattening is the Béziers' flattenings end to end: band each on its own stretch
+        if np.hypot(*(pts[0] - self.end)) < np.hypot(*(pts[0] - self.start)):
+            pts = pts[::-1]  # the ring runs this piece backwards
+        out, k = [], 0
+        for b in self._beziers:
+            q = b.flatten(tol)
+            out.append(b.band(pts[k:k + len(q)], tol))
+            k += len(q) - 1
+        return shapely.union_all(out)
 
     def integral(self) -> float:
         if self._beziers:

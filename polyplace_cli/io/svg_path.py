@@ -32,10 +32,12 @@ class Frame:
         self.t = np.array([k * e, H - k * f])
 
     def p(self, q) -> np.ndarray:
-        return self.L @ np.array([float(q[0]), float(q[1])]) + self.t
+        with np.errstate(all="ignore"):  # a non-finite coordinate is refused by name later (non_finite)
+            return self.L @ np.array([float(q[0]), float(q[1])]) + self.t
 
     def v(self, q) -> np.ndarray:
-        return self.L @ np.array([float(q[0]), float(q[1])])
+        with np.errstate(all="ignore"):
+            return self.L @ np.array([float(q[0]), float(q[1])])
 
 
 def arc_param(seg, F: Frame):
