@@ -94,7 +94,26 @@ class Placer:
             from ..solver import rotation
 
             self._rotation_mod = rotation
-        return self._rotation_mod.bottom_left_rotating(shape, obstacles, self.tol, (0.0, 2.0 * math.pi))
+        from ..solver.types import Interrupted
+        from .budget import Exhausted
+
+        # one rotating query can take long: the time limit and Ctrl+C reach inside it; an
+        # interrupted query has no answer (never a partial one), so results stay reproducible
+        budget = self.budget
+
+        def stop() -> bool:
+            if budget.external_stop():
+                return True
+            if budget.deadline is not None and budget.clock() >= budget.deadline:
+                budget.timed_out = True
+                return True
+            return False
+
+        try:
+            return self._rotation_mod.bottom_left_rotating(shape, obstacles, self.tol, (0.0, 2.0 * math.pi),
+                                                           stop=stop)
+        except Interrupted:
+            raise Exhausted() from None
 
     # -- queries -------------------------------------------------------------
     def obstacles(self, container: Shape, placed: tuple[Shape, ...]) -> ObstacleSet:

@@ -39,7 +39,7 @@ from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_slice import assemble_slice
 from .rotation_sweep import ContactSweep, faces_of_contact
 from .rotation_types import Curve, CurveKind, Face
-from .types import Contact, FreeSpaceSlice, FreeVertex, ObstacleSet
+from .types import Interrupted, Contact, FreeSpaceSlice, FreeVertex, ObstacleSet
 
 __all__ = ["RotationalFreeSpace", "rotational_free_space", "bottom_left_rotating", "Face", "Curve", "CurveKind"]
 
@@ -467,7 +467,8 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
 
 
 def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
-                         angle_range: tuple[float, float] = FULL_TURN, seed_angles: int = 16) -> FreeVertex | None:
+                         angle_range: tuple[float, float] = FULL_TURN, seed_angles: int = 16,
+                         stop=None) -> FreeVertex | None:
     """The feasible placement minimizing the placed part's max x, then max y, over all angles.
 
     Candidates are the free triple contacts, the corners of every face at the
@@ -475,6 +476,10 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     The fixed-angle bottom-left at ``seed_angles`` angles gives a first
     feasible incumbent; contacts are then swept in order of a lower bound of
     the objective and the search stops once no later contact can beat it.
+
+    ``stop``: a callable asked before each contact's sweep; when it says so the
+    query raises :class:`Interrupted` rather than return a partial answer, so
+    that a caller's result never depends on when it was stopped.
     """
     lo, hi = float(angle_range[0]), float(angle_range[1])
     hi = min(hi, lo + 2 * math.pi)
@@ -489,6 +494,8 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     if seed_angles:
         solver = FixedAngleSolver(obstacles, tol)
         for theta in np.linspace(lo, hi, seed_angles, endpoint=hi - lo < 2 * math.pi - tol.angle):
+            if stop is not None and stop():
+                raise Interrupted("bottom_left_rotating: stopped")
             v = solver.bottom_left(part, float(theta))
             if v is not None:
                 best.offer(float(theta), v.x, v.y, v.contacts, False)
@@ -496,6 +503,8 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     for i in order:
         if not np.isfinite(bounds[i]) or (best.best is not None and bounds[i] > best.best[0] + best.xtol):
             break
+        if stop is not None and stop():
+            raise Interrupted("bottom_left_rotating: stopped")
         faces, verts = _sweep_contact(builder, contacts[i], lo, hi, tol, stats)
         best.consider_faces(faces, allowed)
         for theta, x, y, cs in verts:

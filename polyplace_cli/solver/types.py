@@ -24,6 +24,7 @@ import numpy as np
 from ..geometry import Shape
 
 __all__ = [
+    "Interrupted",
     "ContactKind",
     "Contact",
     "ObstacleSet",
@@ -32,6 +33,10 @@ __all__ = [
     "Region",
     "FreeSpaceSlice",
 ]
+
+
+class Interrupted(Exception):
+    """A long query was asked to stop (its ``stop`` callback said so) and has no answer."""
 
 
 class ContactKind(enum.Enum):
