@@ -167,13 +167,12 @@ def free_space(sheet: str | Sheet, part: str | Part, *, placed: str | Path | Seq
             if v is not None and (best is None or (v.x, v.y) < (best.x, best.y)):
                 best = v
     if rotate:
-        from .solver.rotation import bottom_left_rotating, rotational_free_space
+        from .solver.rotation import rotational_free_space
 
         for c in containers:
-            obs = ObstacleSet(c, grown, part_in_part)
-            result.rotational.append(rotational_free_space(shape, obs, tol))
-        vs = [bottom_left_rotating(shape, ObstacleSet(c, grown, part_in_part), tol) for c in containers]
-        vs = [v for v in vs if v is not None]
+            result.rotational.append(rotational_free_space(shape, ObstacleSet(c, grown, part_in_part), tol))
+        # the extreme point of the space already built, not a second sweep
+        vs = [v for v in (r.bottom_left() for r in result.rotational) if v is not None]
         if vs:
             best = min(vs, key=lambda v: (v.x + _xmax(shape, v.angle), v.y))
     result.bottom_left = best
