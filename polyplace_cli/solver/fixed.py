@@ -29,6 +29,7 @@ import shapely
 from ..geometry import Shape, Tolerance, rotation_matrix
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, contact_segments, obstacle_edges, part_edges
 from .feasibility import AllowedRegion
+from .weld import weld
 from .intervals import FreeIntervals, Parallelograms, candidate_pairs, free_intervals, next_in_ring, parallelograms
 from .types import Contact, ContactKind, FreeSegment, FreeSpaceSlice, FreeVertex, ObstacleSet, Region
 
@@ -49,38 +50,6 @@ class _Pieces:
     F: FreeIntervals
     p0: np.ndarray  # (f, 2)
     p1: np.ndarray  # (f, 2)
-
-
-def _weld(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
-    """Snap points closer than about ``cell / 2`` to one representative.
-
-    Points are grouped on four grids offset by half a cell in x and y: two
-    points closer than half a cell share a cell of at least one of them. The
-    groups are joined (minimum label, to a fixed point) and each point is
-    replaced by its group's first point. Returns the points and their labels.
-    """
-    n = len(points)
-    if n == 0:
-        return points, np.zeros(0, dtype=np.int64)
-    label = np.arange(n)
-    q = points / cell
-    grids = [np.floor(q + off).astype(np.int64) for off in ((0, 0), (0.5, 0), (0, 0.5), (0.5, 0.5))]
-    for _ in range(8):
-        changed = False
-        for g in grids:
-            _, inv = np.unique(g, axis=0, return_inverse=True)
-            inv = inv.ravel()
-            low = np.full(inv.max() + 1, n)
-            np.minimum.at(low, inv, label)
-            new = low[inv]
-            if np.any(new != label):
-                label = np.minimum(label, new)
-                changed = True
-        label = label[label]
-        if not changed:
-            break
-    _, compact = np.unique(label, return_inverse=True)
-    return points[label], compact.ravel()
 
 
 class _Near:
@@ -364,7 +333,7 @@ class FixedAngleSolver:
             return out
         tol = self.tol.position
         # ends of adjacent contact regions are the same double contact up to rounding: weld them
-        welded, weld_labels = _weld(np.concatenate([pc.p0, pc.p1]), 8 * tol)
+        welded, weld_labels = weld(np.concatenate([pc.p0, pc.p1]), 8 * tol)
         pc.p0, pc.p1 = welded[: pc.F.count], welded[pc.F.count:]
         seglen = np.hypot(*(pc.p1 - pc.p0).T)
         is_pt = seglen <= _POINT_TOLERANCES * tol

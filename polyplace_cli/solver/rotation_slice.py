@@ -19,36 +19,12 @@ from ..geometry import Shape, Tolerance
 from .feasibility import AllowedRegion
 from .rotation_types import Face
 from .types import FreeSegment, FreeSpaceSlice, FreeVertex, Region
+from .weld import weld
 
 __all__ = ["assemble_slice", "POINT_TOLERANCES"]
 
 #: a cross-section shorter than this many position tolerances is an exact-fit point
 POINT_TOLERANCES = 16.0
-
-
-def _weld(points: np.ndarray, cell: float) -> np.ndarray:
-    """Points closer than about ``cell / 2`` replaced by one representative (grids offset by half a cell)."""
-    n = len(points)
-    if n == 0:
-        return points
-    label = np.arange(n)
-    q = points / cell
-    grids = [np.floor(q + off).astype(np.int64) for off in ((0, 0), (0.5, 0), (0, 0.5), (0.5, 0.5))]
-    for _ in range(8):
-        changed = False
-        for g in grids:
-            _, inv = np.unique(g, axis=0, return_inverse=True)
-            inv = inv.ravel()
-            low = np.full(inv.max() + 1, n)
-            np.minimum.at(low, inv, label)
-            new = low[inv]
-            if np.any(new != label):
-                label = np.minimum(label, new)
-                changed = True
-        label = label[label]
-        if not changed:
-            break
-    return points[label]
 
 
 def assemble_slice(theta: float, faces: list[Face], part: Shape, allowed: AllowedRegion, tol: Tolerance) -> FreeSpaceSlice:
@@ -60,7 +36,7 @@ def assemble_slice(theta: float, faces: list[Face], part: Shape, allowed: Allowe
         return out
     ends = np.array([np.concatenate(f.segment(theta)) for f in live]).reshape(-1, 4)
     p0, p1 = ends[:, :2], ends[:, 2:]
-    welded = _weld(np.concatenate([p0, p1]), 8 * ptol)
+    welded, _ = weld(np.concatenate([p0, p1]), 8 * ptol)
     p0, p1 = welded[: len(live)], welded[len(live):]
     seglen = np.hypot(*(p1 - p0).T)
     is_pt = seglen <= POINT_TOLERANCES * ptol
