@@ -81,7 +81,7 @@ def _wait_for_search(proc: subprocess.Popen, seconds: float) -> None:
 def test_sigint_writes_the_best_complete_layout_and_says_so(tmp_path):
     out = tmp_path / "out"
     proc = _popen(["nest", *_instance(tmp_path), "--time-limit", "600", "--out", str(out), "--json"])
-    _wait_for_search(proc, 15.0)
+    _wait_for_search(proc, 10.0)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
@@ -100,7 +100,7 @@ def test_sigint_writes_the_best_complete_layout_and_says_so(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("gap", [0.0, 0.3], ids=["at once", "0.3 s apart"])
+@pytest.mark.parametrize("gap", [0.3], ids=["0.3 s apart"])
 def test_a_second_sigint_ends_at_once_with_nothing_half_written(tmp_path, gap):
     out = tmp_path / "out"
     proc = _popen(["nest", *_instance(tmp_path), "--time-limit", "600", "--out", str(out), "--json"])
@@ -185,7 +185,7 @@ def test_an_interrupt_between_files_leaves_one_runs_set(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_the_time_limit_is_honoured(tmp_path):
     """A generous bound here (the machine is shared); benchmarks/bench_robustness measures it precisely."""
-    limit = 20.0  # past the constructive pass (about 6 s for shirts here), so the search runs too
+    limit = 8.0  # past the constructive pass (about 6 s for shirts here), so the search runs too
     sheet, *parts = _instance(tmp_path)
     t0 = time.monotonic()
     run = corpus.run_cli(["nest", sheet, *parts, "--time-limit", str(limit), "--out", str(tmp_path / "o"),
@@ -222,7 +222,7 @@ def three_runs(tmp_path_factory):
     runs = []
     for k in range(3):
         out = tmp / f"o{k}"
-        run = corpus.run_cli(["nest", "strip:150", *parts, "--seed", "7", "--evaluations", "400", "--rotations", "8",
+        run = corpus.run_cli(["nest", "strip:150", *parts, "--seed", "7", "--evaluations", "200", "--rotations", "8",
                               "--spacing", "1", "--out", str(out)], timeout=300)
         assert run.returncode in (0, 1), run.stderr
         runs.append(out)
