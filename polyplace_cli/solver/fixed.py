@@ -140,6 +140,11 @@ class FixedAngleSolver:
         d = C.b[F.contact] - a
         return _Pieces(P, self.E, C, Q, F, a + F.x0[:, None] * d, a + F.x1[:, None] * d)
 
+    def _next(self, P: PartEdges) -> np.ndarray:
+        if getattr(self, "_next_of", (None,))[0] is not P:
+            self._next_of = (P, next_in_ring(P.ring))
+        return self._next_of[1]
+
     # -- naming contacts -----------------------------------------------------
     def _contact(self, pc: _Pieces, c: int) -> Contact:
         P, E, C = pc.P, pc.E, pc.C
@@ -156,7 +161,7 @@ class FixedAngleSolver:
             if C.kind[c] == 0:
                 vertex = E.start_index[k] if at_start else E.end_index[k]
                 return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(vertex))
-            jj = j if at_start else int(next_in_ring(P.ring)[j])
+            jj = j if at_start else int(self._next(P)[j])
             return Contact(ContactKind.VERTEX_EDGE, int(P.ring[jj]), int(P.index[jj]), int(E.ring[k]), int(E.index[k]))
         row, q = divmod(int(code), 4)
         pair = int(pc.F.pair_parallelogram[row])
@@ -164,7 +169,7 @@ class FixedAngleSolver:
         if q == 0:
             return Contact(ContactKind.VERTEX_EDGE, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(E.index[k]))
         if q == 1:
-            jj = int(next_in_ring(P.ring)[j])
+            jj = int(self._next(P)[j])
             return Contact(ContactKind.VERTEX_EDGE, int(P.ring[jj]), int(P.index[jj]), int(E.ring[k]), int(E.index[k]))
         vertex = E.start_index[k] if q == 2 else E.end_index[k]
         return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(vertex))
@@ -380,12 +385,12 @@ class FixedAngleSolver:
             ok = self.allowed.contains(part, angle, ends[rep[pending]])
             isolated[pending[ok]] = True
         keep = on | isolated
-        contacts: dict[int, set] = {int(v): set() for v in np.nonzero(keep)[0]}
-        for idx in np.nonzero(keep[labels])[0]:
-            contacts[int(labels[idx])].update(self._vertex(pc, int(which[idx]), bool(first[idx]), angle).contacts)
         for v in np.nonzero(keep)[0]:
-            x, y = ends[rep[v]]
-            fv = FreeVertex(float(x), float(y), tuple(sorted(contacts[int(v)], key=_contact_key)), angle)
+            # the two contacts of the vertex, from its first end (more may hold at degenerate vertices)
+            e = int(rep[v])
+            x, y = ends[e]
+            pair = self._vertex(pc, int(which[e]), bool(first[e]), angle).contacts
+            fv = FreeVertex(float(x), float(y), tuple(sorted(set(pair), key=_contact_key)), angle)
             out.vertices.append(fv)
             if isolated[v]:
                 out.points.append(fv)

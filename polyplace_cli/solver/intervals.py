@@ -145,9 +145,25 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
     """
     if ci is None:
         ci, pi = candidate_pairs(C, Q)
-    rows = np.arange(len(ci))
+    # first the two sides parallel to the obstacle edge: most pairs whose boxes meet
+    # miss the strip between them, and the other two sides are computed only for the rest
     A = C.a[ci]
     D = C.b[ci] - A
+    a01 = Q.a[pi, 0]  # the side normals of q = 0 and 1 are opposite
+    al0 = a01[:, 0] * D[:, 0] + a01[:, 1] * D[:, 1]
+    aA0 = a01[:, 0] * A[:, 0] + a01[:, 1] * A[:, 1]
+    b01 = Q.b[pi, :2]
+    be0 = b01[:, 0] - aA0
+    be1 = b01[:, 1] + aA0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r0 = be0 / al0
+        r1 = be1 / -al0
+    lam2 = np.where(al0 < 0, r0, np.where(al0 > 0, r1, -np.inf))
+    mu2 = np.where(al0 > 0, r0, np.where(al0 < 0, r1, np.inf))
+    never2 = (al0 == 0) & ((be0 <= 0) | (be1 <= 0))
+    hit = (np.maximum(lam2, 0.0) < np.minimum(mu2, 1.0)) & ~never2
+    ci, pi, A, D = ci[hit], pi[hit], A[hit], D[hit]
+    rows = np.arange(len(ci))
     ax = Q.a[pi, :, 0]  # (r, 4)
     ay = Q.a[pi, :, 1]
     alpha = ax * D[:, 0:1] + ay * D[:, 1:2]
