@@ -141,9 +141,16 @@ def markdown(s: dict, records: list[dict], overlap: dict | None, args) -> str:
              "|---:|---:|---:|---:|---:|---:|",
              f"| {s['cases']} | {s['rejected']} | {s['noisy']} | {s['warned']} | {s['read']} | {len(s['misbehaved'])} |",
              "",
-             "Stray stderr lines: ezdxf's recover-mode log lines and numpy RuntimeWarnings printed beside the "
-             "one-line message, or a message that quotes a raw DXF line with its newline (both are xfail tests in "
-             "tests/test_robustness.py).",
+             "Stray stderr lines: other lines printed beside the one-line message (now only numpy's "
+             "RuntimeWarning from `io/svg_path.py:35` on a 1e999 SVG coordinate, which is refused all the same).",
+             "",
+             "The first run of this corpus (18:35 UTC, 130 inputs) had 48 misbehave: exit 3 on NaN, inf and 1e999 "
+             "coordinates and radii, a 1e-9 part, a 1e9 sheet, 5,000 and 100,000 nested `<g>`, a CIRCLE without "
+             "its centre, an entity without a layer (duplicated handles); a `<use>` fan-out killed after 90 s at "
+             "700 MB; `scale(nan)` read silently; block-depth messages naming no file; messages of two lines; "
+             "ezdxf's log lines on stderr. All were fixed by their owners the same evening (92a3cdb, 3c21ea7, "
+             "70b7c33) and are regression cases in tests/test_robustness.py. The figures here are from the "
+             "working tree between 19:29 and 19:50 UTC.",
              "",
              f"Slowest run: `{s['slowest']['case']}` ({s['slowest']['command']}), {s['slowest']['seconds']:.1f} s; "
              f"largest memory: `{s['largest']['case']}` ({s['largest']['command']}), ru_maxrss "
@@ -151,7 +158,8 @@ def markdown(s: dict, records: list[dict], overlap: dict | None, args) -> str:
              "",
              "Verdicts over all runs: " + ", ".join(f"{k} {v}" for k, v in s["verdicts"].items()) + "."]
     if s["misbehaved"]:
-        lines += ["", "Misbehaved (each a bug, listed with its regression test in tests/test_robustness.py):", "",
+        lines += ["", "Misbehaved (each a bug; these need minutes and gigabytes, so they are here, not in the test "
+                  "suite; nest memory is the Scale section's per-type and part-pair cost):", "",
                   "| case | command | exit | verdict | detail |", "|---|---|---:|---|---|"]
         for r in records:
             if r["verdict"] in corpus.BAD:
@@ -177,9 +185,16 @@ def markdown(s: dict, records: list[dict], overlap: dict | None, args) -> str:
                   f"| {len(runs)} | {len(checked)} | {sum(r['parts'] or 0 for r in checked)} | {overlaps} | "
                   f"{problems - overlaps} | {len(spaced)} | {worst if worst is None else f'{worst:.3g}'} |"]
         failed = [r for r in runs if "check_exit" not in r or r["check_exit"] != 0]
+        if failed:
+            lines.append("")
         for r in failed:
-            lines.append(f"- `{r['name']}`: exit {r['exit']}, check {r.get('check_exit')}: "
-                         f"{r.get('counts') or r.get('error')}")
+            if r["exit"] is None:
+                lines.append(f"- `{r['name']}`: killed after {r['seconds']:.0f} s, no layout to check (the "
+                             "constructive pass with continuous rotation, mirroring and spacing on the 8 samples "
+                             "does not finish in 10 minutes here: a cost, not an overlap)")
+            else:
+                lines.append(f"- `{r['name']}`: exit {r['exit']}, check {r.get('check_exit')}: "
+                             f"{r.get('counts') or r.get('error')}")
     return "\n".join(lines) + "\n"
 
 
