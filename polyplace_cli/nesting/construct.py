@@ -46,9 +46,12 @@ class SheetState:
     failed: frozenset = frozenset()  # (type, orientation key) with no place here
 
     def containers(self) -> tuple[Shape, ...]:
-        if self.kind.is_strip:
-            return self.kind.containers(self.bound + self.kind.margin)
+        # a strip keeps its one long container whatever its bound: the bound filters candidates
+        # (Placer.best's max_far), so the solver's incremental states stay valid across bounds
         return self.kind.containers()
+
+    def max_far(self) -> float | None:
+        return self.bound if self.kind.is_strip else None
 
     def far(self) -> float:
         return max((p.far for p in self.placed), default=0.0)
@@ -98,10 +101,11 @@ class Engine:
         if not sheet.placed:
             key = (sheet.kind.index, sheet.bound, ptype.index, _okey(orientations))
             if key not in self._empty:
-                self._empty[key] = self.placer.best(ptype, orientations, sheet.containers(), (), hard)
+                self._empty[key] = self.placer.best(ptype, orientations, sheet.containers(), (), hard,
+                                                    sheet.max_far())
             return self._empty[key]
         return self.placer.best(ptype, orientations, sheet.containers(),
-                                tuple(p.grown for p in sheet.placed), hard)
+                                tuple(p.grown for p in sheet.placed), hard, sheet.max_far())
 
     def insert(self, state: LayoutState, item: Item, orientations: list[Orientation] | None = None,
                hard: bool = True, open_sheets: bool = True, bound: float | None = None) -> LayoutState:

@@ -123,12 +123,13 @@ class Placer:
 
     def best(self, ptype: PartType, orientations: list[Orientation] | None,
              containers: tuple[Shape, ...], placed: tuple[Shape, ...],
-             hard: bool = True) -> Candidate | None:
+             hard: bool = True, max_far: float | None = None) -> Candidate | None:
         """The best feasible placement of ``ptype`` on one sheet, or None.
 
         ``orientations`` restricts the discrete angles tried (None: all the
         type allows). ``hard``: the budget may stop this query (the search) or
-        only an external stop may (the constructive pass).
+        only an external stop may (the constructive pass). ``max_far``: a
+        strip's bound, which no placed part may pass.
         """
         found: list[Candidate] = []
         for ci, c in enumerate(containers):
@@ -149,6 +150,10 @@ class Placer:
                 v = self._fixed(solver, ptype.base(o.mirrored), o.angle)
                 if v is not None:
                     found.append(_candidate(ptype, o, v, ci))
+        if max_far is not None:
+            # exact: the bottom-left vertex has the least x, hence the least far edge, of its
+            # orientation, so when it passes the bound no placement at that orientation stays inside
+            found = [c for c in found if c.far <= max_far + self.tol.position]
         return self._first_verified(ptype, found, containers, placed)
 
     def _first_verified(self, ptype: PartType, found: list[Candidate], containers, placed) -> Candidate | None:
