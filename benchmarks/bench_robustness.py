@@ -336,8 +336,9 @@ def faults_markdown(f: dict) -> str:
               "(a solver step) coalesce into one, and the run goes on to write its layout (exit 0/1, the layout "
               "complete and checked clean); once, the KeyboardInterrupt landed in a weakref callback and was "
               "printed as 'Exception ignored … Traceback' while the run went on. `cli/nest_cmd._Interrupt`, strict "
-              "xfail `test_a_second_sigint_during_a_long_c_call_still_ends_the_run`. In no trial was a file left "
-              "half-written or a temporary left behind."]
+              "xfails `test_a_second_sigint_during_a_long_c_call_still_ends_the_run` and "
+              "`test_a_second_sigint_inside_a_callback_is_not_lost`. In no trial was a file left half-written or a "
+              "temporary left behind."]
     lines += ["", "Files are staged and moved into place with interrupts held (`io/layout_write.write_layout`, "
               "since 92a3cdb; before, an interrupt between layout.json and the sheet files left the new layout.json "
               "beside the previous run's sheets): `test_an_interrupt_between_files_leaves_one_runs_set`."]
