@@ -90,7 +90,7 @@ source = "parts/plate.dxf"
 quantity = 6
 [options]
 sheets = 1
-evaluations = 5
+evaluations = 60
 """,
     }
     paths = []
