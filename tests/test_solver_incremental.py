@@ -82,19 +82,25 @@ def test_exact_fits_survive_the_increments():
 
 
 def test_prefixes_are_reused():
-    container = rect(0, 0, 20, 10)
+    from polyplace_cli.solver.incremental import REBUILD_LAG
+
+    container = rect(0, 0, 200, 10)
     tol = Tolerance.for_bounds(container.bounds)
     inc = IncrementalSolver(tol)
     s = rect(0, 0, 2, 1)
     placed = (rect(0, 0, 3, 3), rect(3, 0, 6, 2), rect(6, 0, 7, 5))
     v = inc.bottom_left(s, s, 0.0, container, placed)
-    ext = inc.stats["extended"]
-    # a shorter prefix is cached, a longer one extends the cached one by one step
-    assert inc.bottom_left(s, s, 0.0, container, placed[:2]) is not None
-    assert inc.stats["extended"] == ext
-    inc.bottom_left(s, s, 0.0, container, placed + (rect(10, 0, 11, 1),))
-    assert inc.stats["extended"] == ext + 1
     assert (v.x, v.y) == (0.0, 3.0)  # on top of the first box, exactly
+    assert inc.stats["started"] == 1 and inc.stats["extended"] == 0  # built in one pass
+    # one more placed part: the cached state is extended by one step
+    inc.bottom_left(s, s, 0.0, container, placed + (rect(10, 0, 11, 1),))
+    assert inc.stats["extended"] == 1 and inc.stats["started"] == 1
+    # far behind: rebuilt in one pass, and the answer is the one of a full query
+    many = placed + (rect(10, 0, 11, 1),) + tuple(rect(12 + 2 * i, 0, 13 + 2 * i, 4) for i in range(REBUILD_LAG + 1))
+    w = inc.bottom_left(s, s, 0.0, container, many)
+    assert inc.stats["started"] == 2
+    full = FixedAngleSolver(ObstacleSet(container, many), tol).bottom_left(s, 0.0)
+    assert (w.x, w.y) == pytest.approx((full.x, full.y), abs=1e-9)
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])

@@ -39,6 +39,10 @@ from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 __all__ = ["IncrementalSolver"]
 
 
+#: a state this many placed parts behind is rebuilt in one pass rather than extended step by step
+REBUILD_LAG = 24
+
+
 def _edges_of(shape: Shape, eps: float, reverse: bool, rings: int, ring0: int) -> ObstacleEdges:
     parts = [(_ring_edges(r, eps, reverse), ring0 + i) for i, r in enumerate(shape.rings[:rings])]
     parts = [(g, r) for g, r in parts if g is not None]
@@ -108,11 +112,12 @@ class IncrementalSolver:
     by identity: pass the same objects again for the prefix to be reused.
     """
 
-    def __init__(self, tol: Tolerance, part_in_part: bool = True, max_states: int = 20000):
+    def __init__(self, tol: Tolerance, part_in_part: bool = True, max_states: int = 4096):
         self.tol = tol
         self.part_in_part = part_in_part
         self.max_states = max_states
         self._states: OrderedDict = OrderedDict()
+        self._latest: dict = {}
         self._parts: dict = {}
         self._allowed: dict = {}
         self._eroded_owner = weakref.WeakValueDictionary()
@@ -147,22 +152,28 @@ class IncrementalSolver:
         if got is not None and all(a is b for a, b in zip(got.placed, placed)):
             self._states.move_to_end(base + ids)
             return got
-        # the longest cached prefix
-        state = None
-        for n in range(len(placed) - 1, -1, -1):
-            s = self._states.get(base + ids[:n])
-            if s is not None and all(a is b for a, b in zip(s.placed, placed[:n])):
-                state = s
-                break
-        P = self._part(key, part, angle)
+        # the latest state of this part on this container, if it is a prefix; else the longest cached one
+        state = self._latest.get(base)
+        if state is not None and not (len(state.placed) <= len(placed)
+                                      and all(a is b for a, b in zip(state.placed, placed))):
+            state = None
         if state is None:
-            state = self._start(P, container)
-            self._remember(base, state)
+            for n in range(len(placed) - 1, -1, -1):
+                s = self._states.get(base + ids[:n])
+                if s is not None and all(a is b for a, b in zip(s.placed, placed[:n])):
+                    state = s
+                    break
+        P = self._part(key, part, angle)
+        if state is None or len(placed) - len(state.placed) > REBUILD_LAG:
+            # far behind: one vectorized pass over everything beats many small steps
+            state = self._build(P, container, tuple(placed))
             self.stats["started"] += 1
         while len(state.placed) < len(placed):
             state = self._extend(P, container, state, placed[len(state.placed)])
             self._remember(base, state)
             self.stats["extended"] += 1
+        self._remember(base, state)
+        self._latest[base] = state
         return state
 
     def _remember(self, base, state: _State) -> None:
@@ -172,10 +183,18 @@ class IncrementalSolver:
         while len(self._states) > self.max_states:
             self._states.popitem(last=False)
 
-    def _start(self, P: PartEdges, container: Shape) -> _State:
-        ob = self._obstacle(P, container, False, 0, 0)
-        state = _State((), len(container.rings), [ob], *self._empty())
-        return self._add_pieces(P, container, state, ob, [ob])
+    def _build(self, P: PartEdges, container: Shape, placed: tuple[Shape, ...]) -> _State:
+        """The state for ``placed`` from nothing, in one vectorized pass."""
+        obs = [self._obstacle(P, container, False, 0, 0)]
+        rings = len(container.rings)
+        for shp in placed:
+            last = obs[-1]
+            obs.append(self._obstacle(P, shp, True, rings, last.goff + last.edges.count))
+            rings += len(shp.rings) if self.part_in_part else 1
+        state = _State(tuple(placed), rings, obs, *self._empty())
+        edges = ObstacleEdges(*(np.concatenate([getattr(o.edges, f) for o in obs]) for f in
+                                ("start", "end", "prev", "ring", "index", "start_index", "end_index")))
+        return self._add_pieces(P, container, state, contact_segments(P, edges), obs, per_obstacle=False)
 
     @staticmethod
     def _empty():
@@ -219,29 +238,34 @@ class IncrementalSolver:
         his = np.array([o.hi for o in merged.obstacles])
         meet = np.all(his >= ob.lo, axis=1) & np.all(los <= ob.hi, axis=1)
         nearby = [merged.obstacles[i] for i in np.nonzero(meet)[0]]
-        return self._add_pieces(P, container, merged, ob, nearby)
-
-    def _add_pieces(self, P, container, state: _State, ob: _Obstacle, nearby) -> _State:
-        """The contact regions of ``ob``'s own contacts, clipped by the parallelograms of ``nearby``."""
         C = contact_segments(P, ob.edges)
+        C = ContactSegments(C.a, C.b, C.kind, C.pj, C.ek + ob.goff)
+        return self._add_pieces(P, container, merged, C, nearby, per_obstacle=True)
+
+    def _add_pieces(self, P, container, state: _State, C: ContactSegments, nearby, per_obstacle: bool) -> _State:
+        """Contact regions of the contacts ``C`` (obstacle edges numbered globally), clipped by
+        the parallelograms of ``nearby`` (through each obstacle's own tree, or one tree for all)."""
         wlo, whi = self._window(P, container)
         ok = np.all(np.maximum(C.a, C.b) >= wlo, axis=1) & np.all(np.minimum(C.a, C.b) <= whi, axis=1)
         C = C.take(ok)
         if C.count == 0:
             return state
         Qall = _concat_para([o.para for o in nearby])
-        lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
-        cis, pis, off = [], [], 0
-        for o in nearby:
-            ci, pi = o.pairs(lo, hi)
-            cis.append(ci)
-            pis.append(pi + off)
-            off += o.para.count
-        F = free_intervals(C, Qall, self.tol.position, np.concatenate(cis), np.concatenate(pis))
+        if not per_obstacle:
+            F = free_intervals(C, Qall, self.tol.position)
+        else:
+            lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
+            cis, pis, off = [], [], 0
+            for o in nearby:
+                ci, pi = o.pairs(lo, hi)
+                cis.append(ci)
+                pis.append(pi + off)
+                off += o.para.count
+            F = free_intervals(C, Qall, self.tol.position, np.concatenate(cis), np.concatenate(pis))
         c = F.contact
         a = C.a[c]
         d = C.b[c] - a
-        g = C.ek[c] + ob.goff
+        g = C.ek[c]
         j = C.pj[c]
         ve = C.kind[c] == 0
         lab = np.column_stack([np.where(ve, 0, 2), j, g])
