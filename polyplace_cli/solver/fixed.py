@@ -262,7 +262,7 @@ class FixedAngleSolver:
     def is_feasible(self, part: Shape, angle: float, x: float, y: float) -> bool:
         return bool(self.allowed.contains(part, angle, np.array([[x, y]]))[0])
 
-    def bottom_left(self, part: Shape, angle: float, batch: int = 512) -> FreeVertex | None:
+    def bottom_left(self, part: Shape, angle: float, batch: int = 128) -> FreeVertex | None:
         """The feasible free double contact of least x, then least y, of the reference point.
 
         Contacts are taken in order of their segments' least x, a batch at a
@@ -270,18 +270,30 @@ class FixedAngleSolver:
         feasible vertex found: the whole free space is never built.
         """
         tol = self.tol.position
-        prepared = self._prepared(part, angle)
-        if prepared is None:
-            return None
-        P, C, Q, win = prepared
-        if C.count == 0:
-            return None
+        P = part_edges(part, angle, tol)
+        C = contact_segments(P, self.E)
+        win = self._window(P)
         if win is not None:
             lo, hi = win
+            if np.any(lo > hi):
+                return None
+            C = _in_window(C, lo, hi)
+        if C.count == 0:
+            return None
         order = np.argsort(np.minimum(C.a[:, 0], C.b[:, 0]), kind="stable")
         C = C.take(order)
         minx = np.minimum(C.a[:, 0], C.b[:, 0])
-        tree = shapely.STRtree(shapely.box(Q.lo[:, 0], Q.lo[:, 1], Q.hi[:, 0], Q.hi[:, 1])) if Q.count else None
+        maxx_run = np.maximum.accumulate(np.maximum(C.a[:, 0], C.b[:, 0]))
+        # parallelograms are made lazily in order of their least x: a batch of contacts
+        # reaching x = X can only meet those starting at or left of X
+        pxmax = np.maximum(P.start[:, 0], P.end[:, 0])
+        exmin = np.minimum(self.E.start[:, 0], self.E.end[:, 0])
+        pair_lo = (exmin[None, :] - pxmax[:, None]).ravel()
+        pair_order = np.argsort(pair_lo, kind="stable")
+        pair_lo = pair_lo[pair_order]
+        n_e = self.E.count
+        built = 0
+        Q = tree = None
         best: tuple[float, float] | None = None
         best_vertex = None
         start = 0
@@ -290,6 +302,15 @@ class FixedAngleSolver:
                 break
             stop = min(C.count, start + batch)
             Cb = C.take(slice(start, stop))
+            need = int(np.searchsorted(pair_lo, maxx_run[stop - 1], side="right"))
+            if Q is None or need > built:
+                sel = pair_order[:need]
+                Q = parallelograms(P, self.E, tol, sel // n_e, sel % n_e)
+                if win is not None:
+                    keep = np.all(Q.hi >= lo, axis=1) & np.all(Q.lo <= hi, axis=1)
+                    Q = Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
+                tree = shapely.STRtree(shapely.box(Q.lo[:, 0], Q.lo[:, 1], Q.hi[:, 0], Q.hi[:, 1])) if Q.count else None
+                built = need
             if tree is not None:
                 lo_b = np.minimum(Cb.a, Cb.b)
                 hi_b = np.maximum(Cb.a, Cb.b)
