@@ -11,6 +11,7 @@ is written and the run says so; a second Ctrl+C ends at once, writing nothing.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
@@ -27,18 +28,42 @@ __all__ = ["nest_command", "summary"]
 
 
 class _Interrupt:
-    """First SIGINT/SIGTERM asks the search to stop; a second SIGINT ends at once."""
+    """First SIGINT/SIGTERM asks the search to stop; a second SIGINT ends the process at once.
+
+    Python runs a signal handler between bytecodes, once however many signals
+    arrived meanwhile: two Ctrl+C during one long C call (a solver step) would
+    look like one. A wakeup fd receives one byte per signal at C level, so the
+    handler counts them. The second Ctrl+C calls ``os._exit(130)`` rather than
+    raising, so it also ends the run where an exception could not propagate
+    (a weakref or GC callback). Nothing is being written while these handlers
+    are installed (the results are written after), so nothing is left half
+    written.
+    """
 
     def __init__(self) -> None:
         self.asked = False
         self._old: dict = {}
+        self._pipe: tuple[int, int] | None = None
+        self._old_wakeup = -1
 
     def __call__(self) -> bool:
         return self.asked
 
+    def _sigints_waiting(self) -> int:
+        if self._pipe is None:
+            return 0
+        try:
+            data = os.read(self._pipe[0], 512)
+        except (BlockingIOError, InterruptedError, OSError):
+            return 0
+        return data.count(bytes([int(signal.SIGINT)]))
+
     def _handler(self, signum, frame) -> None:
-        if self.asked and signum == signal.SIGINT:
-            raise KeyboardInterrupt
+        sigints = self._sigints_waiting() if signum == signal.SIGINT else 0
+        if signum == signal.SIGINT and (self.asked or sigints >= 2):
+            sys.stderr.write("polyplace: interrupted again: quitting at once, nothing written\n")
+            sys.stderr.flush()
+            os._exit(130)
         self.asked = True
         typer.echo("polyplace: stopping: finishing with the best layout found so far "
                    "(Ctrl+C again to quit at once)", err=True)
@@ -49,11 +74,26 @@ class _Interrupt:
                 self._old[sig] = signal.signal(sig, self._handler)
             except ValueError:  # not the main thread (embedded use): no handlers
                 pass
+        if self._old:
+            r, w = os.pipe()
+            os.set_blocking(r, False)
+            os.set_blocking(w, False)
+            try:
+                self._old_wakeup = signal.set_wakeup_fd(w)
+                self._pipe = (r, w)
+            except ValueError:
+                os.close(r)
+                os.close(w)
         return self
 
     def __exit__(self, *exc) -> None:
         for sig, old in self._old.items():
             signal.signal(sig, old)
+        if self._pipe is not None:
+            signal.set_wakeup_fd(self._old_wakeup)
+            for fd in self._pipe:
+                os.close(fd)
+            self._pipe = None
 
 
 class _Display:
