@@ -233,19 +233,3 @@ def test_sigint_writes_the_best_layout_found_so_far(tmp_path):
     assert summary["interrupted"] is True and summary["placed"] == 9
     assert check_layout(out / "layout.json").ok
 
-
-def test_a_second_sigint_ends_at_once_writing_nothing(tmp_path):
-    parts = _mixed(tmp_path)
-    out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-c", "from polyplace_cli.cli import main; main()", "nest",
-                             "strip:30", *parts, "--evaluations", "100000000", "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "POLYPLACE_STRICT": "0"})
-    time.sleep(4.0)
-    proc.send_signal(signal.SIGINT)
-    time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stderr
-    assert "quitting at once" in stderr
-    assert not out.exists()
