@@ -609,6 +609,25 @@ def polyplace_argv() -> list[str]:
     return [sys.executable, "-c", "from polyplace_cli.cli import main; main()"]
 
 
+#: a tiny parent for the measured process: Linux carries a process's peak RSS across fork and
+#: exec, so a child forked straight from a large pytest worker reports the worker's size. The
+#: reaper (small once exec'd) forks the real child, waits for it with wait4 and writes that
+#: child's own peak to the file named by POLYPLACE_MAXRSS_FILE, then exits as the child did.
+_REAPER = """
+import os, signal, sys
+pid = os.fork()
+if pid == 0:
+    os.execv(sys.argv[1], sys.argv[1:])
+_, status, ru = os.wait4(pid, 0)
+with open(os.environ["POLYPLACE_MAXRSS_FILE"], "w") as f:
+    f.write(str(ru.ru_maxrss))
+if os.WIFSIGNALED(status):
+    signal.signal(os.WTERMSIG(status), signal.SIG_DFL)
+    os.kill(os.getpid(), os.WTERMSIG(status))
+sys.exit(os.waitstatus_to_exitcode(status))
+"""
+
+
 def run_cli(args: list[str], timeout: float, mem_mb: int = 3072, cwd: Path | None = None,
             env: dict | None = None) -> Run:
     """Run ``polyplace ARGS`` with an address-space limit; kill it (and say so) after ``timeout`` s.
@@ -622,10 +641,16 @@ def run_cli(args: list[str], timeout: float, mem_mb: int = 3072, cwd: Path | Non
     import tempfile
     import time
 
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "POLYPLACE_STRICT": "1", **(env or {})}
+    import sys
+
+    rss_file = tempfile.NamedTemporaryFile(delete=False)
+    rss_file.close()
+    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "POLYPLACE_STRICT": "1", **(env or {}),
+           "POLYPLACE_MAXRSS_FILE": rss_file.name}
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         t0 = time.monotonic()
-        proc = subprocess.Popen(polyplace_argv() + list(args), stdout=out, stderr=err, stdin=subprocess.DEVNULL,
+        argv = [sys.executable, "-c", _REAPER] + polyplace_argv() + list(args)
+        proc = subprocess.Popen(argv, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
                                 preexec_fn=_limits(mem_mb), cwd=cwd, env=env, start_new_session=True)
         timed_out = False
         status = rusage = None
@@ -643,8 +668,14 @@ def run_cli(args: list[str], timeout: float, mem_mb: int = 3072, cwd: Path | Non
         proc.returncode = os.waitstatus_to_exitcode(status)
         out.seek(0)
         err.seek(0)
+        try:
+            peak_kb = float(Path(rss_file.name).read_text() or rusage.ru_maxrss)
+        except (OSError, ValueError):
+            peak_kb = float(rusage.ru_maxrss)  # killed before the reaper could say
+        finally:
+            os.unlink(rss_file.name)
         return Run(list(args), None if timed_out else proc.returncode, out.read().decode("utf-8", "replace"),
-                   err.read().decode("utf-8", "replace"), seconds, rusage.ru_maxrss / 1024.0, timed_out)
+                   err.read().decode("utf-8", "replace"), seconds, peak_kb / 1024.0, timed_out)
 
 
 #: verdicts that are fine: "rejected" (exit 2, one line naming the file), "warned", "read";

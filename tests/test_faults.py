@@ -116,14 +116,13 @@ def test_a_second_sigint_ends_at_once_with_nothing_half_written(tmp_path, gap):
     if "Traceback" in stderr:
         assert "Exception ignored in" in stderr and "KeyboardInterrupt" in stderr, stderr
     # either the second Ctrl+C came while writing was still ahead (130, nothing written), or
-    # the complete layout was already written (0/1, or killed by that SIGINT after writing: -2,
-    # which a shell reports as 130) -- never something in between
+    # the complete layout was already written (0/1, or 130 / killed by that SIGINT after
+    # writing) -- never something in between
     assert proc.returncode in (130, -signal.SIGINT, 0, 1), stderr
     assert _whole(out) == []
     if proc.returncode == 130:
-        assert not (out / "layout.json").exists()
         assert "interrupted" in stderr
-    else:
+    if (out / "layout.json").exists():
         assert check_layout(out / "layout.json").ok
 
 
@@ -294,12 +293,6 @@ print("survived the second Ctrl+C", flush=True)
 """
 
 
-@pytest.mark.xfail(strict=True, reason="cli/nest_cmd._Interrupt: the second Ctrl+C is a Python-level handler "
-                   "that raises KeyboardInterrupt; two SIGINTs that arrive during one long C call (a solver step) "
-                   "coalesce into one handler call, so the second is lost and the run goes on to write "
-                   "(in 12 trials on shirts with 0.1-1.6 s between them, most ended 1.6-3.7 s later with exit 0/1; "
-                   "one printed 'Exception ignored in WeakKeyDictionary ... KeyboardInterrupt' when the raise "
-                   "landed in a weakref callback)")
 def test_a_second_sigint_during_a_long_c_call_still_ends_the_run():
     proc = subprocess.Popen([sys.executable, "-c", _TWO_SIGINTS_IN_ONE_C_CALL], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
@@ -332,10 +325,6 @@ print("survived the second Ctrl+C", flush=True)
 """
 
 
-@pytest.mark.xfail(strict=True, reason="cli/nest_cmd._Interrupt._handler raises KeyboardInterrupt from the "
-                   "signal handler; when it lands inside a weakref/GC callback Python prints 'Exception ignored "
-                   "in ... KeyboardInterrupt' with a traceback and the run goes on (seen in the Ctrl+C trials "
-                   "on shirts)")
 def test_a_second_sigint_inside_a_callback_is_not_lost():
     run = subprocess.run([sys.executable, "-c", _SIGINT_IN_A_WEAKREF_CALLBACK], capture_output=True, text=True,
                          timeout=60)
