@@ -52,6 +52,14 @@ class _Pieces:
     p1: np.ndarray  # (f, 2)
 
 
+def _para_in_window(Q: Parallelograms, win) -> Parallelograms:
+    """The parallelograms whose bounding box meets the window (all of them without one)."""
+    if win is None:
+        return Q
+    keep = np.all(Q.hi >= win[0], axis=1) & np.all(Q.lo <= win[1], axis=1)
+    return Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
+
+
 class _Near:
     """Which points lie within ``dist`` of the boundary of any of the geometries.
 
@@ -116,19 +124,23 @@ class FixedAngleSolver:
 
         ``None`` when the part cannot fit the container's bounding box at all.
         """
-        tol = self.tol.position
-        P = part_edges(part, angle, tol)
+        got = self._contacts(part, angle)
+        if got is None:
+            return None
+        P, C, win = got
+        Q = _para_in_window(parallelograms(P, self.E, self.tol.position), win)
+        return P, C, Q, win
+
+    def _contacts(self, part: Shape, angle: float):
+        """The rotated part and its contacts that can be feasible (window), or None if it cannot fit."""
+        P = part_edges(part, angle, self.tol.position)
         C = contact_segments(P, self.E)
-        Q = parallelograms(P, self.E, tol)
         win = self._window(P)
         if win is not None:
-            lo, hi = win
-            if np.any(lo > hi):
+            if np.any(win[0] > win[1]):
                 return None
-            C = _in_window(C, lo, hi)
-            keep = np.all(Q.hi >= lo, axis=1) & np.all(Q.lo <= hi, axis=1)
-            Q = Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
-        return P, C, Q, win
+            C = _in_window(C, *win)
+        return P, C, win
 
     def pieces(self, part: Shape, angle: float) -> _Pieces | None:
         prepared = self._prepared(part, angle)
@@ -270,16 +282,12 @@ class FixedAngleSolver:
         feasible vertex found: the whole free space is never built.
         """
         tol = self.tol.position
-        P = part_edges(part, angle, tol)
-        C = contact_segments(P, self.E)
-        win = self._window(P)
+        got = self._contacts(part, angle)
+        if got is None or got[1].count == 0:
+            return None
+        P, C, win = got
         if win is not None:
             lo, hi = win
-            if np.any(lo > hi):
-                return None
-            C = _in_window(C, lo, hi)
-        if C.count == 0:
-            return None
         order = np.argsort(np.minimum(C.a[:, 0], C.b[:, 0]), kind="stable")
         C = C.take(order)
         minx = np.minimum(C.a[:, 0], C.b[:, 0])
@@ -305,10 +313,7 @@ class FixedAngleSolver:
             need = int(np.searchsorted(pair_lo, maxx_run[stop - 1], side="right"))
             if Q is None or need > built:
                 sel = pair_order[:need]
-                Q = parallelograms(P, self.E, tol, sel // n_e, sel % n_e)
-                if win is not None:
-                    keep = np.all(Q.hi >= lo, axis=1) & np.all(Q.lo <= hi, axis=1)
-                    Q = Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
+                Q = _para_in_window(parallelograms(P, self.E, tol, sel // n_e, sel % n_e), win)
                 tree = shapely.STRtree(shapely.box(Q.lo[:, 0], Q.lo[:, 1], Q.hi[:, 0], Q.hi[:, 1])) if Q.count else None
                 built = need
             if tree is not None:
