@@ -233,3 +233,23 @@ def test_sigint_writes_the_best_layout_found_so_far(tmp_path):
     assert summary["interrupted"] is True and summary["placed"] == 9
     assert check_layout(out / "layout.json").ok
 
+
+
+def test_a_job_layout_checks_from_any_folder(tmp_path, monkeypatch):
+    """Regression: `nest --job` named sources relative to the job, `check` looks relative to the layout."""
+    import ezdxf
+
+    from polyplace_cli.checking import check_layout
+
+    jobs = tmp_path / "jobs"
+    (jobs / "parts").mkdir(parents=True)
+    doc = ezdxf.new("R2000")
+    doc.header["$INSUNITS"] = 4
+    doc.modelspace().add_lwpolyline([(0, 0), (10, 0), (10, 5), (0, 5)], close=True)
+    doc.saveas(jobs / "parts" / "bar.dxf")
+    (jobs / "job.toml").write_text('[sheet]\nsize = [40, 20]\n[[parts]]\nsource = "parts/bar.dxf"\nquantity = 3\n')
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(app, ["nest", "--job", "jobs/job.toml", "--out", "elsewhere/out"])
+    assert r.exit_code == 0, r.output
+    monkeypatch.chdir(jobs)
+    assert check_layout(tmp_path / "elsewhere" / "out" / "layout.json").ok

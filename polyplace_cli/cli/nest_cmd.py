@@ -204,8 +204,10 @@ def nest_command(
         from ..job import load_job
 
         loaded = load_job(job).with_overrides(**given)
-        sheet_objs, part_objs, options = loaded.resolve()
         out_dir = out or loaded.out or Path("nest-out")
+        # the layout names its sources relative to its own folder, where `check` looks
+        loaded = loaded.for_output(out_dir)
+        sheet_objs, part_objs, options = loaded.resolve()
     else:
         if sheet is None or not parts:
             raise InputError("nest needs a SHEET and at least one PART (or --job JOB.toml)")
