@@ -180,9 +180,6 @@ def test_reading_many_small_contours_stays_small(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="nesting/solver: a circle of 100,000 vertices and diameter 800 is "
-                   "'no feasible placement at its allowed angles on any sheet' on a 1000 x 1000 sheet at angle "
-                   "0 (60,000 vertices are placed; bisect between): the part fits with 100 mm to spare")
 def test_a_part_of_100k_vertices_that_fits_is_placed(tmp_path):
     import polyplace_cli
     from polyplace_cli.model import NestOptions, Rotations

@@ -35,6 +35,12 @@ from .types import Contact, ContactKind, FreeSegment, FreeSpaceSlice, FreeVertex
 
 __all__ = ["FixedAngleSolver", "free_space", "bottom_left", "is_feasible"]
 
+#: how far past the bounding-box window (in position tolerances) contacts, parallelograms
+#: and candidates are kept: a crossing shallower than the tolerance does not block, so a
+#: nearly tangent contact region ends a few tolerances past the exact tangent point (a
+#: 100,000-vertex disc exactly 100 from the sheet's edges found no placement with 2)
+WINDOW_SLACK = 64.0
+
 #: free intervals shorter than this many tolerances are exact-fit points
 _POINT_TOLERANCES = 16.0
 
@@ -116,7 +122,7 @@ class FixedAngleSolver:
         plo, phi = pts.min(axis=0), pts.max(axis=0)
         clo = c.outer.min(axis=0)
         chi = c.outer.max(axis=0)
-        slack = 2 * self.tol.position
+        slack = WINDOW_SLACK * self.tol.position
         return clo - plo - slack, chi - phi + slack
 
     def _prepared(self, part: Shape, angle: float):

@@ -33,6 +33,7 @@ import shapely
 from ..geometry import Shape, Tolerance
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, contact_segments, part_edges
 from .feasibility import AllowedRegion
+from .fixed import WINDOW_SLACK
 from .intervals import Parallelograms, free_intervals, next_in_ring, parallelograms
 from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 
@@ -133,7 +134,7 @@ class IncrementalSolver:
 
     def _window(self, P: PartEdges, container: Shape):
         plo, phi = P.start.min(axis=0), P.start.max(axis=0)
-        slack = 2 * self.tol.position
+        slack = WINDOW_SLACK * self.tol.position
         return container.outer.min(axis=0) - plo - slack, container.outer.max(axis=0) - phi + slack
 
     def _obstacle(self, P: PartEdges, shape: Shape, reverse: bool, ring0: int, goff: int) -> _Obstacle:
