@@ -77,3 +77,22 @@ def integer_polygons(draw, size: int = 6) -> Shape:
     if not shape.to_shapely().is_valid:
         return Shape(np.array([(0, 0), (3, 0), (1, 3)], dtype=float))
     return shape
+
+
+def contact_distance(part: Shape, obstacle_rings, c, theta: float, x: float, y: float) -> float:
+    """How far contact ``c`` is from holding with the part at ``(theta, x, y)``: the distance of its
+    vertex from its edge (0 when it touches). An oracle shared by the solver tests."""
+    import shapely
+
+    from polyplace_cli.geometry import rotation_matrix
+    from polyplace_cli.solver import ContactKind
+
+    pr = part.rings[c.part_ring] @ rotation_matrix(theta).T + np.array([x, y])
+    orr = obstacle_rings[c.obstacle_ring]
+    if c.kind is ContactKind.VERTEX_EDGE:
+        p = pr[c.part_index]
+        a, b = orr[c.obstacle_index], orr[(c.obstacle_index + 1) % len(orr)]
+    else:
+        p = orr[c.obstacle_index]
+        a, b = pr[c.part_index], pr[(c.part_index + 1) % len(pr)]
+    return shapely.LineString([a, b]).distance(shapely.Point(p))

@@ -15,7 +15,7 @@ from polyplace_cli.geometry import Shape, Tolerance, rotation_matrix
 from polyplace_cli.solver import ContactKind, ObstacleSet, bottom_left, free_space
 from polyplace_cli.solver.rotation import bottom_left_rotating, rotational_free_space
 
-from shapes import frame, rect, star, star_polygons
+from shapes import contact_distance, frame, rect, star, star_polygons
 
 RNG_SEED = 0
 
@@ -61,17 +61,7 @@ def assert_slice_equals_fixed(rfs, part, obs, theta, tol):
 
 
 def assert_contact_holds(part, obs, c, theta, x, y, tol, slack=1e3):
-    R = rotation_matrix(theta)
-    rings = obs.rings
-    pr = part.rings[c.part_ring] @ R.T + np.array([x, y])
-    orr = rings[c.obstacle_ring]
-    if c.kind is ContactKind.VERTEX_EDGE:
-        p = pr[c.part_index]
-        a, b = orr[c.obstacle_index], orr[(c.obstacle_index + 1) % len(orr)]
-    else:
-        p = orr[c.obstacle_index]
-        a, b = pr[c.part_index], pr[(c.part_index + 1) % len(pr)]
-    d = shapely.LineString([a, b]).distance(shapely.Point(p))
+    d = contact_distance(part, obs.rings, c, theta, x, y)
     assert d <= slack * tol.position, (c, d)
 
 

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from polyplace_cli.geometry import Shape, Tolerance, rotation_matrix
 from polyplace_cli.solver import ContactKind, FixedAngleSolver, ObstacleSet, bottom_left, free_space
 
-from shapes import comb, frame, integer_polygons, l_shape, rect, star, star_polygons
+from shapes import comb, contact_distance, frame, integer_polygons, l_shape, rect, star, star_polygons
 
 # ---------------------------------------------------------------------------
 # independent oracles
@@ -84,15 +84,7 @@ def assert_vertices_are_double_contacts(part, obs, fs, tol):
         assert poly.difference(region).area <= 1e-6 * max(poly.length, 1), (v.x, v.y)
         assert len(v.contacts) >= 2
         for c in v.contacts[:2]:
-            pr = part.rings[c.part_ring] @ R.T + np.array([v.x, v.y])
-            orr = rings[c.obstacle_ring]
-            if c.kind is ContactKind.VERTEX_EDGE:
-                p = pr[c.part_index]
-                a, b = orr[c.obstacle_index], orr[(c.obstacle_index + 1) % len(orr)]
-            else:
-                p = orr[c.obstacle_index]
-                a, b = pr[c.part_index], pr[(c.part_index + 1) % len(pr)]
-            d = shapely.LineString([a, b]).distance(shapely.Point(p))
+            d = contact_distance(part, rings, c, fs.angle, v.x, v.y)
             assert d <= 1e3 * tol.position + 1e-9, (c, d)
 
 
