@@ -23,17 +23,23 @@ class Drawing:
     specs: list[EntitySpec] = field(default_factory=list)
     curves: list[Curve] = field(default_factory=list)
 
-    def add(self, s: EntitySpec, label: str, group: str, what: str) -> bool:
-        """Add one entity as a curve; a piece that cannot be read is reported, not dropped."""
+    def _pieces(self, s: EntitySpec, what: str):
+        """``pieces_of(s)``, or None with the reason reported (never a traceback)."""
         try:
-            pieces, closed = pieces_of(s)
+            return pieces_of(s)
         except Unsupported as err:
             self.report.skip(what, str(err))
-            return False
         except (TypeError, ValueError, IndexError, KeyError, ZeroDivisionError) as err:
             # a damaged entity (a CIRCLE without its centre …): reported, never a traceback
             self.report.skip(what, f"unreadable ({type(err).__name__}: {err})")
+        return None
+
+    def add(self, s: EntitySpec, label: str, group: str, what: str) -> bool:
+        """Add one entity as a curve; a piece that cannot be read is reported, not dropped."""
+        got = self._pieces(s, what)
+        if got is None:
             return False
+        pieces, closed = got
         self.specs.append(s)
         self.curves.append(Curve(pieces, closed, (len(self.specs) - 1,), label, group))
         return True
@@ -44,15 +50,10 @@ class Drawing:
         pieces = []
         idx = []
         for s in specs:
-            try:
-                p, _ = pieces_of(s)
-            except Unsupported as err:
-                self.report.skip(what, str(err))
+            got = self._pieces(s, what)
+            if got is None:
                 return False
-            except (TypeError, ValueError, IndexError, KeyError, ZeroDivisionError) as err:
-                self.report.skip(what, f"unreadable ({type(err).__name__}: {err})")
-                return False
-            pieces += p
+            pieces += got[0]
         for s in specs:
             self.specs.append(s)
             idx.append(len(self.specs) - 1)
