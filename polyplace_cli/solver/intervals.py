@@ -56,47 +56,68 @@ class Parallelograms:
         return len(self.j)
 
 
+def _edge_columns(start: np.ndarray, end: np.ndarray):
+    """Per edge: direction (x, y) and unit left normal (x, y), as contiguous columns."""
+    dx = end[:, 0] - start[:, 0]
+    dy = end[:, 1] - start[:, 1]
+    ln = np.hypot(dx, dy)
+    return dx, dy, -dy / ln, dx / ln
+
+
 def parallelograms(P: PartEdges, E: ObstacleEdges, tol: float, j_sel=None, k_sel=None) -> Parallelograms:
-    """Forbidden parallelograms of every non-parallel pair (or of the pairs given)."""
+    """Forbidden parallelograms of every non-parallel pair (or of the pairs given).
+
+    Invariant used by ``free_intervals``: ``a[:, 1] == -a[:, 0]`` and
+    ``a[:, 3] == -a[:, 2]`` (each pair of sides is one strip).
+    """
     if j_sel is None:
-        jj, kk = np.meshgrid(np.arange(P.count), np.arange(E.count), indexing="ij")
-        j_sel, k_sel = jj.ravel(), kk.ravel()
-    d = P.end[j_sel] - P.start[j_sel]
-    e = E.end[k_sel] - E.start[k_sel]
-    ld = np.hypot(d[:, 0], d[:, 1])
-    le = np.hypot(e[:, 0], e[:, 1])
-    n_e = np.column_stack((-e[:, 1], e[:, 0])) / le[:, None]
-    n_d = np.column_stack((-d[:, 1], d[:, 0])) / ld[:, None]
-    s_e = np.einsum("ij,ij->i", n_e, d)  # how far edge j reaches across edge k's line
-    t_d = np.einsum("ij,ij->i", n_d, e)
+        j_sel = np.repeat(np.arange(P.count), E.count)
+        k_sel = np.tile(np.arange(E.count), P.count)
+    pdx, pdy, pnx, pny = _edge_columns(P.start, P.end)
+    edx, edy, enx, eny = _edge_columns(E.start, E.end)
+    # per pair, column by column (every value depends on its pair only)
+    dx, dy = pdx[j_sel], pdy[j_sel]
+    nex, ney = enx[k_sel], eny[k_sel]
+    s_e = nex * dx + ney * dy  # how far edge j reaches across edge k's line
+    ex, ey = edx[k_sel], edy[k_sel]
+    ndx, ndy = pnx[j_sel], pny[j_sel]
+    t_d = ndx * ex + ndy * ey
     # a crossing deeper than tol needs both edges to reach more than 2 tol across
     keep = (np.abs(s_e) > 2 * tol) & (np.abs(t_d) > 2 * tol)
-    j_sel, k_sel = j_sel[keep], k_sel[keep]
-    n_e, n_d, s_e, t_d = n_e[keep], n_d[keep], s_e[keep], t_d[keep]
-    Ij = P.start[j_sel]
-    Ek = E.start[k_sel]
+    if not keep.all():
+        sel = np.flatnonzero(keep)
+        j_sel, k_sel = j_sel[sel], k_sel[sel]
+        dx, dy, nex, ney, s_e, ex, ey, ndx, ndy, t_d = (
+            v[sel] for v in (dx, dy, nex, ney, s_e, ex, ey, ndx, ndy, t_d))
+    Ijx, Ijy = P.start[:, 0][j_sel], P.start[:, 1][j_sel]
+    Ekx, Eky = E.start[:, 0][k_sel], E.start[:, 1][k_sel]
     sig = np.sign(s_e)
     tau = np.sign(t_d)
-    c0 = np.einsum("ij,ij->i", n_e, Ij - Ek)
-    c1 = np.einsum("ij,ij->i", n_d, Ek - Ij)
-    a = np.empty((len(j_sel), 4, 2))
-    b = np.empty((len(j_sel), 4))
+    ox, oy = Ekx - Ijx, Eky - Ijy
+    c0 = nex * -ox + ney * -oy
+    c1 = ndx * ox + ndy * oy
+    p = len(j_sel)
+    a = np.empty((p, 4, 2))
+    b = np.empty((p, 4))
     # q = 0: part vertex j beyond edge k's line; q = 1: part vertex j+1 on the other side
-    a[:, 0] = sig[:, None] * n_e
+    a0x, a0y = sig * nex, sig * ney
+    a[:, 0, 0], a[:, 0, 1] = a0x, a0y
+    a[:, 1, 0], a[:, 1, 1] = -a0x, -a0y
     b[:, 0] = -tol - sig * c0
-    a[:, 1] = -sig[:, None] * n_e
     b[:, 1] = -tol + sig * (c0 + s_e)
     # q = 2: obstacle vertex k beyond part edge j's line; q = 3: vertex k+1 on the other side
-    a[:, 2] = -tau[:, None] * n_d
+    a2x, a2y = -tau * ndx, -tau * ndy
+    a[:, 2, 0], a[:, 2, 1] = a2x, a2y
+    a[:, 3, 0], a[:, 3, 1] = -a2x, -a2y
     b[:, 2] = -tol - tau * c1
-    a[:, 3] = tau[:, None] * n_d
     b[:, 3] = -tol + tau * (c1 + t_d)
     # bounding box of the (unshrunk) parallelogram E_k + s e - I_j - t d
-    d_k = P.end[j_sel] - P.start[j_sel]
-    e_k = E.end[k_sel] - E.start[k_sel]
-    o = Ek - Ij
-    corners = np.stack([o, o + e_k, o - d_k, o + e_k - d_k], axis=1)
-    return Parallelograms(j_sel, k_sel, a, b, corners.min(axis=1), corners.max(axis=1))
+    lo = np.empty((p, 2))
+    hi = np.empty((p, 2))
+    for axis, o, e_, d_ in ((0, ox, ex, dx), (1, oy, ey, dy)):
+        lo[:, axis] = o + np.minimum(e_, 0.0) - np.maximum(d_, 0.0)
+        hi[:, axis] = o + np.maximum(e_, 0.0) - np.minimum(d_, 0.0)
+    return Parallelograms(j_sel, k_sel, a, b, lo, hi)
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,16 +145,51 @@ class FreeIntervals:
         return len(self.contact)
 
 
+def _envelopes(lo: np.ndarray, hi: np.ndarray):
+    """Geometries whose envelopes are the boxes [lo, hi] (a diagonal is cheaper to make than a box)."""
+    return shapely.linestrings(np.stack([lo, hi], axis=1))
+
+
 def candidate_pairs(C: ContactSegments, Q: Parallelograms) -> tuple[np.ndarray, np.ndarray]:
-    """(contact, parallelogram) pairs whose bounding boxes meet (locality, §6)."""
+    """(contact, parallelogram) pairs whose bounding boxes meet (locality, §6), by contact."""
     if C.count == 0 or Q.count == 0:
         z = np.zeros(0, dtype=int)
         return z, z
-    tree = shapely.STRtree(shapely.box(Q.lo[:, 0], Q.lo[:, 1], Q.hi[:, 0], Q.hi[:, 1]))
-    lo = np.minimum(C.a, C.b)
-    hi = np.maximum(C.a, C.b)
-    ci, pi = tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
+    tree = shapely.STRtree(_envelopes(Q.lo, Q.hi))
+    ci, pi = tree.query(shapely.linestrings(np.stack([C.a, C.b], axis=1)))
     return ci, pi
+
+
+def _sides(Q: Parallelograms):
+    """Contiguous columns of the two strips' normals and the four offsets."""
+    got = Q.__dict__.get("_sides")
+    if got is None:
+        a, b = Q.a, Q.b
+        got = tuple(np.ascontiguousarray(v) for v in (a[:, 0, 0], a[:, 0, 1], a[:, 2, 0], a[:, 2, 1],
+                                                       b[:, 0], b[:, 1], b[:, 2], b[:, 3]))
+        Q.__dict__["_sides"] = got  # frozen dataclass: cache beside the fields
+    return got
+
+
+def _strip(al: np.ndarray, be_lo: np.ndarray, be_hi: np.ndarray):
+    """One strip ``al ξ < be_lo`` and ``-al ξ < be_hi`` as a ξ-interval (λ, μ) and its sides.
+
+    ``neg`` (``al < 0``) says which side is the lower bound. ``al == 0``: the
+    whole line or nothing (``never``).
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r_lo = be_lo / al
+        r_hi = -(be_hi / al)  # = be_hi / -al exactly
+    neg = al < 0
+    lam = np.where(neg, r_lo, r_hi)
+    mu = np.where(neg, r_hi, r_lo)
+    zero = al == 0
+    never = None
+    if zero.any():
+        lam[zero] = -np.inf
+        mu[zero] = np.inf
+        never = zero & ((be_lo <= 0) | (be_hi <= 0))
+    return lam, mu, neg, never
 
 
 def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, pi=None) -> FreeIntervals:
@@ -145,97 +201,127 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
     """
     if ci is None:
         ci, pi = candidate_pairs(C, Q)
-    # first the two sides parallel to the obstacle edge: most pairs whose boxes meet
-    # miss the strip between them, and the other two sides are computed only for the rest
-    A = C.a[ci]
-    D = C.b[ci] - A
-    a01 = Q.a[pi, 0]  # the side normals of q = 0 and 1 are opposite
-    al0 = a01[:, 0] * D[:, 0] + a01[:, 1] * D[:, 1]
-    aA0 = a01[:, 0] * A[:, 0] + a01[:, 1] * A[:, 1]
-    b01 = Q.b[pi, :2]
-    be0 = b01[:, 0] - aA0
-    be1 = b01[:, 1] + aA0
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r0 = be0 / al0
-        r1 = be1 / -al0
-    lam2 = np.where(al0 < 0, r0, np.where(al0 > 0, r1, -np.inf))
-    mu2 = np.where(al0 > 0, r0, np.where(al0 < 0, r1, np.inf))
-    never2 = (al0 == 0) & ((be0 <= 0) | (be1 <= 0))
-    hit = (np.maximum(lam2, 0.0) < np.minimum(mu2, 1.0)) & ~never2
-    ci, pi, A, D = ci[hit], pi[hit], A[hit], D[hit]
-    rows = np.arange(len(ci))
-    ax = Q.a[pi, :, 0]  # (r, 4)
-    ay = Q.a[pi, :, 1]
-    alpha = ax * D[:, 0:1] + ay * D[:, 1:2]
-    beta = Q.b[pi] - (ax * A[:, 0:1] + ay * A[:, 1:2])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = beta / alpha
-    neg = alpha < 0
-    pos = alpha > 0
-    lam_q = np.where(neg, ratio, -np.inf)
-    mu_q = np.where(pos, ratio, np.inf)
-    q_lam = np.argmax(lam_q, axis=1)
-    q_mu = np.argmin(mu_q, axis=1)
-    lam = lam_q[rows, q_lam]
-    mu = mu_q[rows, q_mu]
-    # alpha == 0: the constraint is beta > 0 for every ξ, or never
-    never = ((~neg & ~pos) & (beta <= 0)).any(axis=1)
-    end_lam = np.where(lam > 0, 4 * rows + q_lam, -1)
-    end_mu = np.where(mu < 1, 4 * rows + q_mu, -1)
+    n0x, n0y, n2x, n2y, b0, b1, b2, b3 = _sides(Q)
+    cax, cay = C.a[:, 0], C.a[:, 1]
+    cdx, cdy = C.b[:, 0] - cax, C.b[:, 1] - cay
+    # first the strip of the two sides parallel to the obstacle edge (q = 0, 1): most pairs
+    # whose boxes meet miss it, and the other strip (q = 2, 3) is computed only for the rest
+    Ax, Ay, Dx, Dy = cax[ci], cay[ci], cdx[ci], cdy[ci]
+    nx, ny = n0x[pi], n0y[pi]
+    al0 = nx * Dx + ny * Dy
+    aA0 = nx * Ax + ny * Ay
+    be0 = b0[pi] - aA0
+    be1 = b1[pi] + aA0
+    lam01, mu01, neg01, never01 = _strip(al0, be0, be1)
+    hit = np.maximum(lam01, 0.0) < np.minimum(mu01, 1.0)
+    if never01 is not None:
+        hit &= ~never01
+    sel = np.flatnonzero(hit)
+    ci, pi = ci[sel], pi[sel]
+    Ax, Ay, Dx, Dy, al0, be0, be1, lam01, mu01, neg01 = (
+        v[sel] for v in (Ax, Ay, Dx, Dy, al0, be0, be1, lam01, mu01, neg01))
+    nx, ny = n2x[pi], n2y[pi]
+    al2 = nx * Dx + ny * Dy
+    aA2 = nx * Ax + ny * Ay
+    be2 = b2[pi] - aA2
+    be3 = b3[pi] + aA2
+    lam23, mu23, neg23, never = _strip(al2, be2, be3)
+    # the active side of each bound; ties go to the lower q (as an argmax over q would)
+    up_lam = lam23 > lam01
+    lam = np.where(up_lam, lam23, lam01)
+    q_lam = np.where(up_lam, np.where(neg23, 2, 3), np.where(neg01, 0, 1))
+    dn_mu = mu23 < mu01
+    mu = np.where(dn_mu, mu23, mu01)
+    q_mu = np.where(dn_mu, np.where(neg23, 3, 2), np.where(neg01, 1, 0))
+    n_rows = len(ci)
+    rows4 = 4 * np.arange(n_rows)
     # open intervals: ξ = 0 is blocked only where λ < 0, ξ = 1 only where μ > 1
-    blocked = (np.maximum(lam, 0.0) < np.minimum(mu, 1.0)) & ~never
-    c_b, lam, mu, end_lam, end_mu = ci[blocked], lam[blocked], mu[blocked], end_lam[blocked], end_mu[blocked]
+    blocked = np.maximum(lam, 0.0) < np.minimum(mu, 1.0)
+    if never is not None:
+        blocked &= ~never
+    # a contact one interval covers whole (ends included) has no free interval: drop its rows
+    covered = np.zeros(C.count, dtype=bool)
+    covered[ci[blocked & (lam < 0) & (mu > 1)]] = True
+    bsel = np.flatnonzero(blocked & ~covered[ci])
+    c_b, lam, mu = ci[bsel], lam[bsel], mu[bsel]
+    end_lam = np.where(lam > 0, rows4[bsel] + q_lam[bsel], -1)
+    end_mu = np.where(mu < 1, rows4[bsel] + q_mu[bsel], -1)
 
     # sweep: sort by (contact, λ); a running maximum of μ per contact
-    order = np.lexsort((lam, c_b))
+    order = _order_by_contact_then(c_b, lam)
     c_b, lam, mu, end_lam, end_mu = c_b[order], lam[order], mu[order], end_lam[order], end_mu[order]
-    mu = np.minimum(mu, 1.5)  # keep the keys of contact c inside (4c, 4c + 1.5]
+    np.minimum(mu, 1.5, out=mu)  # keep the keys of contact c inside (4c, 4c + 1.5]
     key = 4.0 * c_b + mu
-    run = np.maximum.accumulate(key) if len(key) else key
-    setter = np.where(key >= run, np.arange(len(key)), 0)
-    holder = np.maximum.accumulate(setter) if len(key) else setter  # interval holding the running max
-    first = np.ones(len(c_b), dtype=bool)
+    n_b = len(key)
+    run = np.maximum.accumulate(key) if n_b else key
+    setter = np.where(key >= run, np.arange(n_b), 0)
+    holder = np.maximum.accumulate(setter) if n_b else setter  # interval holding the running max
+    first = np.ones(n_b, dtype=bool)
     first[1:] = c_b[1:] != c_b[:-1]
-    last = np.ones(len(c_b), dtype=bool)
-    last[:-1] = c_b[1:] != c_b[:-1]
+    last = np.ones(n_b, dtype=bool)
+    last[:-1] = first[1:]
 
-    prev_run = np.empty(len(c_b))
-    prev_hold = np.empty(len(c_b), dtype=int)
+    prev_run = np.empty(n_b)
+    prev_hold = np.empty(n_b, dtype=int)
     prev_run[1:] = run[:-1] - 4.0 * c_b[1:]
     prev_hold[1:] = holder[:-1]
     prev_run[first] = 0.0
     prev_hold[first] = -1
     # gap before each interval: [prev_run, λ]
-    g_before = lam >= prev_run
-    gb_c = c_b[g_before]
-    gb_x0 = prev_run[g_before]
-    gb_x1 = lam[g_before]
-    gb_e0 = np.where(prev_hold[g_before] >= 0, end_mu[np.maximum(prev_hold[g_before], 0)], -1)
-    gb_e1 = end_lam[g_before]
+    g_before = np.flatnonzero(lam >= prev_run)
+    ph = prev_hold[g_before]
+    gb_e0 = np.where(ph >= 0, end_mu[np.maximum(ph, 0)], -1)
     # gap after the last interval: [run, 1]
-    last_run = run[last] - 4.0 * c_b[last]
+    li = np.flatnonzero(last)
+    last_run = run[li] - 4.0 * c_b[li]
     g_after = last_run <= 1.0
-    ga_c = c_b[last][g_after]
-    ga_x0 = last_run[g_after]
-    ga_x1 = np.ones(len(ga_c))
-    ga_e0 = end_mu[holder[last][g_after]]
-    ga_e1 = np.full(len(ga_c), -1)
+    li = li[g_after]
     # contacts blocked by nothing are free along their whole segment
-    untouched = np.setdiff1d(np.arange(C.count), c_b)
-    contact = np.concatenate([gb_c, ga_c, untouched])
-    x0 = np.concatenate([gb_x0, ga_x0, np.zeros(len(untouched))])
-    x1 = np.concatenate([gb_x1, ga_x1, np.ones(len(untouched))])
-    e0 = np.concatenate([gb_e0, ga_e0, np.full(len(untouched), -1)]).astype(int)
-    e1 = np.concatenate([gb_e1, ga_e1, np.full(len(untouched), -1)]).astype(int)
-    exact_beta = beta + tol  # the unshrunk sides: b_q carried -tol
+    touched = covered
+    touched[c_b] = True
+    untouched = np.flatnonzero(~touched)
+    n_u = len(untouched)
+    contact = np.concatenate([c_b[g_before], c_b[li], untouched])
+    x0 = np.concatenate([prev_run[g_before], last_run[g_after], np.zeros(n_u)])
+    x1 = np.concatenate([lam[g_before], np.ones(len(li) + n_u)])
+    e0 = np.concatenate([gb_e0, end_mu[holder[li]], np.full(n_u, -1)]).astype(int)
+    e1 = np.concatenate([end_lam[g_before], np.full(len(li) + n_u, -1)]).astype(int)
+    alpha = np.empty((n_rows, 4))
+    alpha[:, 0] = al0
+    alpha[:, 1] = -al0
+    alpha[:, 2] = al2
+    alpha[:, 3] = -al2
+    exact_beta = np.empty((n_rows, 4))  # the unshrunk sides: b_q carried -tol
+    for q, be in enumerate((be0, be1, be2, be3)):
+        np.add(be, tol, out=exact_beta[:, q])
     x0 = _snap(x0, e0, alpha, exact_beta)
     x1 = _snap(x1, e1, alpha, exact_beta)
     # an overlap shallower than tol is touching: snapped ends may cross; meet in the middle
     crossed = x0 > x1
-    mid = 0.5 * (x0 + x1)
-    x0 = np.where(crossed, mid, x0)
-    x1 = np.where(crossed, mid, x1)
+    if crossed.any():
+        mid = 0.5 * (x0 + x1)
+        x0 = np.where(crossed, mid, x0)
+        x1 = np.where(crossed, mid, x1)
     return FreeIntervals(contact, x0, x1, e0, e1, ci, pi, alpha, exact_beta)
+
+
+def _order_by_contact_then(c: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """``np.lexsort((lam, c))``, faster: one stable sort of ``4 c + lam`` (clipped), checked.
+
+    Where the combined key cannot tell two λ of one contact apart (closer than
+    its rounding) and they came in the wrong order, fall back to the lexsort.
+    """
+    n = len(c)
+    if n < 2:
+        return np.arange(n)
+    key = np.clip(lam, -1.5, 1.0)
+    key += 4.0 * c
+    order = np.argsort(key, kind="stable")
+    cs, ls = c[order], lam[order]
+    same = cs[1:] == cs[:-1]
+    if np.all(cs[1:] >= cs[:-1]) and not np.any(same & (ls[1:] < ls[:-1])):
+        return order
+    return np.lexsort((lam, c))
 
 
 def _snap(x: np.ndarray, code: np.ndarray, alpha: np.ndarray, exact_beta: np.ndarray) -> np.ndarray:
