@@ -306,22 +306,12 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
 
 
 def _order_by_contact_then(c: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """``np.lexsort((lam, c))``, faster: one stable sort of ``4 c + lam`` (clipped), checked.
-
-    Where the combined key cannot tell two λ of one contact apart (closer than
-    its rounding) and they came in the wrong order, fall back to the lexsort.
-    """
-    n = len(c)
-    if n < 2:
-        return np.arange(n)
-    key = np.clip(lam, -1.5, 1.0)
-    key += 4.0 * c
-    order = np.argsort(key, kind="stable")
-    cs, ls = c[order], lam[order]
-    same = cs[1:] == cs[:-1]
-    if np.all(cs[1:] >= cs[:-1]) and not np.any(same & (ls[1:] < ls[:-1])):
-        return order
-    return np.lexsort((lam, c))
+    """Exactly ``np.lexsort((lam, c))``, faster: numpy sorts complex numbers by real part,
+    then imaginary part, so one stable sort of ``c + i λ`` does it."""
+    z = np.empty(len(c), dtype=np.complex128)
+    z.real = c
+    z.imag = lam
+    return np.argsort(z, kind="stable")
 
 
 def _snap(x: np.ndarray, code: np.ndarray, alpha: np.ndarray, exact_beta: np.ndarray) -> np.ndarray:
