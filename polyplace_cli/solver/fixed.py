@@ -280,87 +280,92 @@ class FixedAngleSolver:
     def is_feasible(self, part: Shape, angle: float, x: float, y: float) -> bool:
         return bool(self.allowed.contains(part, angle, np.array([[x, y]]))[0])
 
-    def bottom_left(self, part: Shape, angle: float, batch: int = 128) -> FreeVertex | None:
+    def bottom_left(self, part: Shape, angle: float, batch: int | None = None) -> FreeVertex | None:
         """The feasible free double contact of least x, then least y, of the reference point.
 
-        Contacts are taken in order of their segments' least x, a batch at a
-        time, and the search stops once no later contact can beat the best
-        feasible vertex found: the whole free space is never built.
+        The plane is swept in vertical slabs, left to right, each twice as wide
+        as the one before (the first as wide as the part). A slab computes the
+        contact regions of the contacts meeting it against the parallelograms
+        meeting it, and keeps the free-interval ends inside it: an end is made
+        by the intervals around it only (an interval wholly left or right of
+        the slab can neither cover it nor move it), so those ends are exactly
+        the ones of the full computation, while a contact along the sheet's
+        bottom edge no longer drags in every parallelogram of the sheet. The
+        sweep stops at the first slab holding a feasible end that no later
+        slab can beat. ``batch`` is accepted for compatibility and unused.
         """
         tol = self.tol.position
         got = self._contacts(part, angle)
         if got is None or got[1].count == 0:
             return None
         P, C, win = got
-        if win is not None:
-            lo, hi = win
-        order = np.argsort(np.minimum(C.a[:, 0], C.b[:, 0]), kind="stable")
-        C = C.take(order)
-        minx = np.minimum(C.a[:, 0], C.b[:, 0])
-        maxx_run = np.maximum.accumulate(np.maximum(C.a[:, 0], C.b[:, 0]))
-        # parallelograms are made lazily in order of their least x: a batch of contacts
-        # reaching x = X can only meet those starting at or left of X
+        E = self.E
+        slack = WINDOW_SLACK * tol
+        cminx = np.minimum(C.a[:, 0], C.b[:, 0])
+        cmaxx = np.maximum(C.a[:, 0], C.b[:, 0])
+        # x-range of each pair's parallelogram box E_k + s e - I_j - t d
+        pxmin = np.minimum(P.start[:, 0], P.end[:, 0])
         pxmax = np.maximum(P.start[:, 0], P.end[:, 0])
-        exmin = np.minimum(self.E.start[:, 0], self.E.end[:, 0])
-        pair_lo = (exmin[None, :] - pxmax[:, None]).ravel()
-        pair_order = np.argsort(pair_lo, kind="stable")
-        pair_lo = pair_lo[pair_order]
-        n_e = self.E.count
-        built = 0
-        Q = tree = None
+        exmin = np.minimum(E.start[:, 0], E.end[:, 0])
+        exmax = np.maximum(E.start[:, 0], E.end[:, 0])
+        pair_lo = exmin[None, :] - pxmax[:, None]
+        pair_hi = exmax[None, :] - pxmin[:, None]
+        x_end = float(cmaxx.max())
+        width = max(float(P.start[:, 0].max() - P.start[:, 0].min()), 1e3 * slack)
+        x0 = -math.inf
+        x1 = float(cminx.min()) + width
         best: tuple[float, float] | None = None
         best_vertex = None
-        start = 0
-        while start < C.count:
-            if best is not None and minx[start] > best[0] + tol:
+        while True:
+            lo_x, hi_x = x0 - slack, x1 + slack
+            Cs = C.take(np.flatnonzero((cminx <= hi_x) & (cmaxx >= lo_x)))
+            if Cs.count:
+                j_sel, k_sel = np.nonzero((pair_lo <= hi_x) & (pair_hi >= lo_x))
+                Q = _para_in_window(parallelograms(P, E, tol, j_sel, k_sel), win)
+                F = free_intervals(Cs, Q, tol)
+                found = self._best_end(part, angle, P, Cs, Q, F, win, x0, x1, best)
+                if found is not None:
+                    best, best_vertex = found
+            if x1 >= x_end or (best is not None and best[0] + tol <= x1):
+                return best_vertex
+            x0, x1 = x1, x1 + width
+            width *= 2
+
+    def _best_end(self, part, angle, P, C, Q, F, win, x0, x1, best):
+        """The best feasible free-interval end with x in [x0, x1] that beats ``best`` (or None)."""
+        tol = self.tol.position
+        a = C.a[F.contact]
+        d = C.b[F.contact] - a
+        p0 = a + F.x0[:, None] * d
+        p1 = a + F.x1[:, None] * d
+        # candidates: both ends of every free interval
+        cand = np.concatenate([p0, p1])
+        which = np.concatenate([np.arange(F.count), np.arange(F.count)])
+        first = np.concatenate([np.ones(F.count, dtype=bool), np.zeros(F.count, dtype=bool)])
+        sel = (cand[:, 0] >= x0) & (cand[:, 0] <= x1)
+        if win is not None:
+            sel &= np.all(cand >= win[0], axis=1) & np.all(cand <= win[1], axis=1)
+        if best is not None:
+            sel &= cand[:, 0] <= best[0] + tol
+        cand, which, first = cand[sel], which[sel], first[sel]
+        # lexicographic (x, y) with x ties within tol broken by y
+        corder = np.lexsort((cand[:, 1], cand[:, 0]))
+        cand, which, first = cand[corder], which[corder], first[corder]
+        found = None
+        i = 0
+        while i < len(cand):
+            if best is not None and cand[i, 0] > best[0] + tol:
                 break
-            stop = min(C.count, start + batch)
-            Cb = C.take(slice(start, stop))
-            need = int(np.searchsorted(pair_lo, maxx_run[stop - 1], side="right"))
-            if Q is None or need > built:
-                sel = pair_order[:need]
-                Q = _para_in_window(parallelograms(P, self.E, tol, sel // n_e, sel % n_e), win)
-                tree = shapely.STRtree(shapely.box(Q.lo[:, 0], Q.lo[:, 1], Q.hi[:, 0], Q.hi[:, 1])) if Q.count else None
-                built = need
-            if tree is not None:
-                lo_b = np.minimum(Cb.a, Cb.b)
-                hi_b = np.maximum(Cb.a, Cb.b)
-                ci, pi = tree.query(shapely.box(lo_b[:, 0], lo_b[:, 1], hi_b[:, 0], hi_b[:, 1]))
-            else:
-                ci = pi = np.zeros(0, dtype=int)
-            F = free_intervals(Cb, Q, tol, ci, pi)
-            a = Cb.a[F.contact]
-            d = Cb.b[F.contact] - a
-            p0 = a + F.x0[:, None] * d
-            p1 = a + F.x1[:, None] * d
-            # candidates: both ends of every free interval
-            cand = np.concatenate([p0, p1])
-            which = np.concatenate([np.arange(F.count), np.arange(F.count)])
-            first = np.concatenate([np.ones(F.count, dtype=bool), np.zeros(F.count, dtype=bool)])
-            sel = np.ones(len(cand), dtype=bool)
-            if win is not None:
-                sel &= np.all(cand >= lo, axis=1) & np.all(cand <= hi, axis=1)
-            if best is not None:
-                sel &= cand[:, 0] <= best[0] + tol
-            cand, which, first = cand[sel], which[sel], first[sel]
-            # lexicographic (x, y) with x ties within tol broken by y
-            corder = np.lexsort((cand[:, 1], cand[:, 0]))
-            cand, which, first = cand[corder], which[corder], first[corder]
-            i = 0
-            while i < len(cand):
-                if best is not None and cand[i, 0] > best[0] + tol:
-                    break
-                chunk = slice(i, min(len(cand), i + 16))
-                ok = self.allowed.contains(part, angle, cand[chunk])
-                for off in np.nonzero(ok)[0]:
-                    x, y = cand[i + off]
-                    if best is None or x < best[0] - tol or (x <= best[0] + tol and y < best[1]):
-                        best = (float(x), float(y))
-                        pc = _Pieces(P, self.E, Cb, Q, F, p0, p1)
-                        best_vertex = self._vertex(pc, int(which[i + off]), bool(first[i + off]), angle)
-                i = chunk.stop
-            start = stop
-        return best_vertex
+            chunk = slice(i, min(len(cand), i + 16))
+            ok = self.allowed.contains(part, angle, cand[chunk])
+            for off in np.nonzero(ok)[0]:
+                x, y = cand[i + off]
+                if best is None or x < best[0] - tol or (x <= best[0] + tol and y < best[1]):
+                    best = (float(x), float(y))
+                    pc = _Pieces(P, self.E, C, Q, F, p0, p1)
+                    found = (best, self._vertex(pc, int(which[i + off]), bool(first[i + off]), angle))
+            i = chunk.stop
+        return found
 
     def free_space(self, part: Shape, angle: float) -> FreeSpaceSlice:
         """Every feasible placement at ``angle``: regions, exact-fit segments and points."""
