@@ -421,17 +421,53 @@ class FixedAngleSolver:
         if len(pending):
             ok = self.allowed.contains(part, angle, ends[rep[pending]])
             isolated[pending[ok]] = True
-        keep = on | isolated
-        for v in np.nonzero(keep)[0]:
-            # the two contacts of the vertex, from its first end (more may hold at degenerate vertices)
-            e = int(rep[v])
-            x, y = ends[e]
-            pair = self._vertex(pc, int(which[e]), bool(first[e]), angle).contacts
-            fv = FreeVertex(float(x), float(y), tuple(sorted(set(pair), key=_contact_key)), angle)
+        keep = np.nonzero(on | isolated)[0]
+        # the two contacts of each vertex, from its first end (more may hold at degenerate vertices)
+        e = rep[keep]
+        own, other = self._end_contacts(pc, which[e], first[e])
+        xy = ends[e].tolist()
+        made: dict[tuple, Contact] = {}
+
+        def contact(t):
+            c = made.get(t)
+            if c is None:
+                c = made[t] = Contact(ContactKind.EDGE_VERTEX if t[0] == 0 else ContactKind.VERTEX_EDGE, *t[1:])
+            return c
+
+        for (x, y), t0, t1, iso in zip(xy, own, other, isolated[keep].tolist()):
+            # sorted as _contact_key sorts: edge-vertex before vertex-edge, then the numbers
+            pair = (contact(t0),) if t0 == t1 else (contact(t0), contact(t1)) if t0 < t1 else (contact(t1), contact(t0))
+            fv = FreeVertex(x, y, pair, angle)
             out.vertices.append(fv)
-            if isolated[v]:
+            if iso:
                 out.points.append(fv)
         return out
+
+    def _end_contacts(self, pc: _Pieces, f: np.ndarray, at_start: np.ndarray):
+        """``_contact`` and ``_blocking_contact`` of many interval ends at once, as int tuples
+        ``(kind, part ring, part index, obstacle ring, obstacle index)`` with kind 0 for
+        edge-vertex and 1 for vertex-edge (the order of ``_contact_key``)."""
+        P, E, C, F = pc.P, pc.E, pc.C, pc.F
+        nxt = self._next(P)
+        c = F.contact[f]
+        j, k, ve = C.pj[c], C.ek[c], C.kind[c] == 0
+        own = np.column_stack([np.where(ve, 1, 0), P.ring[j], P.index[j], E.ring[k],
+                               np.where(ve, E.index[k], E.start_index[k])])
+        code = np.where(at_start, F.end0[f], F.end1[f])
+        # the contact segment's own end: a vertex-vertex placement
+        jj = np.where(ve | at_start, j, nxt[j])
+        seg = np.column_stack([np.where(ve, 0, 1), P.ring[jj], P.index[jj], E.ring[k],
+                               np.where(ve, np.where(at_start, E.start_index[k], E.end_index[k]), E.index[k])])
+        # a parallelogram side: q = 0 (1) part vertex j (j+1) on edge k; q = 2 (3) vertex k (k+1) on edge j
+        row, q = np.divmod(np.maximum(code, 0), 4)
+        pair = F.pair_parallelogram[row] if len(F.pair_parallelogram) else np.zeros(len(code), dtype=int)
+        qj, qk = pc.Q.j[pair] if pc.Q.count else pair, pc.Q.k[pair] if pc.Q.count else pair
+        qjj = np.where(q == 1, nxt[qj], qj)
+        side_ve = q <= 1
+        side = np.column_stack([np.where(side_ve, 1, 0), P.ring[qjj], P.index[qjj], E.ring[qk],
+                                np.where(side_ve, E.index[qk], np.where(q == 2, E.start_index[qk], E.end_index[qk]))])
+        other = np.where((code < 0)[:, None], seg, side)
+        return list(map(tuple, own.tolist())), list(map(tuple, other.tolist()))
 
 
 def free_space(part: Shape, obstacles: ObstacleSet, angle: float, tol: Tolerance) -> FreeSpaceSlice:

@@ -20,13 +20,21 @@ def weld(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
         return points, np.zeros(0, dtype=np.int64)
     label = np.arange(n)
     q = points / cell
-    grids = [np.floor(q + off).astype(np.int64) for off in ((0, 0), (0.5, 0), (0, 0.5), (0.5, 0.5))]
+    cells = []  # per grid: the cell of each point (the grids never change: found once)
+    for off in ((0, 0), (0.5, 0), (0, 0.5), (0.5, 0.5)):
+        g = np.floor(q + off).astype(np.int64)
+        g -= g.min(axis=0)
+        span = g.max(axis=0) + 1
+        if float(span[0]) * float(span[1]) < 2.0 ** 62:  # one integer key per cell, in the same order
+            _, inv = np.unique(g[:, 0] * span[1] + g[:, 1], return_inverse=True)
+        else:
+            _, inv = np.unique(g, axis=0, return_inverse=True)
+        inv = inv.ravel()
+        cells.append((inv, int(inv.max()) + 1))
     for _ in range(8):
         changed = False
-        for g in grids:
-            _, inv = np.unique(g, axis=0, return_inverse=True)
-            inv = inv.ravel()
-            low = np.full(inv.max() + 1, n)
+        for inv, n_cells in cells:
+            low = np.full(n_cells, n)
             np.minimum.at(low, inv, label)
             new = low[inv]
             if np.any(new != label):
