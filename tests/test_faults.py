@@ -196,10 +196,26 @@ def test_the_time_limit_is_honoured(tmp_path):
     wall = time.monotonic() - t0
     assert run.returncode in (0, 1), run.stderr
     summary = json.loads(run.stdout)
-    # the process's own clock starts after Python's imports; allow 3 s for those on a loaded machine
-    assert summary["seconds"] <= limit + max(1.0, 0.05 * limit) + 0.5, summary["seconds"]
-    assert wall <= limit + max(1.0, 0.05 * limit) + 3.0, wall
+    # the run's clock starts with its process (cli/_clock): Python's start and the imports count;
+    # what is left outside it is the spawn and the exit, allowed 1 s more on a loaded machine
+    assert summary["seconds"] <= limit + max(1.0, 0.05 * limit), summary["seconds"]
+    assert wall <= limit + max(1.0, 0.05 * limit) + 1.0, wall
     assert summary["evaluations"] > 0
+
+
+def test_the_time_limits_clock_starts_with_the_process():
+    # before, it started when `nest` was reached, 2-3 s after the process on a loaded machine
+    import subprocess
+    import sys
+
+    code = ("import time; time.sleep(0.4)\n"
+            "from polyplace_cli.cli import _clock\n"
+            "_clock.mark(); print(time.monotonic() - _clock.run_started()); print(time.monotonic() - _clock.run_started())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    first, second = (float(v) for v in out.stdout.split())
+    if sys.platform.startswith("linux"):
+        assert first >= 0.4  # the sleep before the mark is counted
+    assert second < 0.1  # a mark is used once; a run inside another program starts when it starts
 
 
 def test_a_time_limit_shorter_than_the_constructive_pass_is_honoured(tmp_path):

@@ -23,6 +23,10 @@ def __getattr__(name: str):
 
 def main() -> None:
     """Console-script entry point."""
+    from . import _clock
+
+    _clock.mark()  # the time limit's clock starts with the process, before anything slow
+
     if sys.argv[1:2] in (["--version"], ["-V"]):
         from .._version import __version__
 

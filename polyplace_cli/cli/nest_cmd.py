@@ -23,6 +23,7 @@ import typer
 from ..errors import InputError
 from ..model import NestOptions, Order, Rotations
 from ._app import app, guarded
+from ._clock import run_started
 
 __all__ = ["nest_command", "summary"]
 
@@ -192,7 +193,7 @@ def nest_command(
     dxf_explode: bool = typer.Option(False, "--dxf-explode", help="Write the DXF with exploded geometry instead of blocks."),
 ) -> None:
     """Nest PARTS on SHEET and write DIR/layout.json and per sheet a DXF and an SVG."""
-    started = time.monotonic()
+    started = run_started()  # in its own process: Python's start and the imports count
     given = dict(spacing=spacing, margin=margin, rotations=rotations, mirror=mirror, sheets=sheets,
                  part_in_part=part_in_part, time_limit=time_limit, evaluations=evaluations, seed=seed,
                  order=order, units=units, layer=layer, svg_dpi=svg_dpi)

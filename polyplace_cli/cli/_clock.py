@@ -1,0 +1,51 @@
+"""When this run began, on the ``time.monotonic()`` clock.
+
+``--time-limit`` is the wall-clock budget of the whole run (INTERFACE.md), so
+when ``polyplace`` runs as its own process its clock starts when the process
+does, not when ``nest`` is reached: Python's start and the imports before it
+take 0.3 s on a quiet machine and 2-3 s on a loaded one. ``main`` calls
+``mark()`` first of all; on Linux the kernel's start time of the process
+(/proc/self/stat, clock ticks since boot) gives its age, elsewhere the clock
+starts at ``mark()``. A command run inside another program (``app`` called
+in-process, as the tests do) starts its clock when it starts.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+
+__all__ = ["mark", "run_started"]
+
+_marked: float | None = None
+
+
+def _age_from_proc() -> float | None:
+    try:
+        with open("/proc/self/stat", "rb") as f:
+            stat = f.read().decode("ascii", "replace")
+        # the command name (field 2) is in parentheses and may hold spaces
+        fields = stat[stat.rindex(")") + 2:].split()
+        start_ticks = int(fields[19])  # field 22 of proc(5): starttime
+        age = time.clock_gettime(time.CLOCK_BOOTTIME) - start_ticks / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+    # a wrong reading must never extend the budget nor eat it whole
+    return age if 0.0 <= age < 60.0 else None
+
+
+def mark() -> None:
+    """This process is a ``polyplace`` run: its clock started when the process did."""
+    global _marked
+    now = time.monotonic()
+    age = _age_from_proc()
+    _marked = now if age is None else now - age
+
+
+def run_started() -> float:
+    """The ``time.monotonic()`` value at which this run began (taken once: a mark is used up)."""
+    global _marked
+    started, _marked = _marked, None
+    now = time.monotonic()
+    # a mark left by another command of a long-lived process is not this run's start
+    return now if started is None or now - started > 60.0 else started
