@@ -112,3 +112,31 @@ def test_hypothesis_sequences(shapes, angle):
     a, _, _ = greedy(shapes, [angle], container, tol, False)
     b, _, _ = greedy(shapes, [angle], container, tol, True)
     assert a == b
+
+
+def test_a_small_state_cache_gives_the_same_answers_and_stays_in_its_bound():
+    # a run of thousands of parts must not keep every state it ever built (it did: 2 GB for
+    # 1,000 parts); evicted states are rebuilt or extended from a shorter prefix, same answers
+    parts = [frame(4, 2), rect(0, 0, 2, 2), star(5, 0.6, 1.4), comb(3, 3, 2, 1), l_shape(3, 1)] * 3
+    container = rect(0, 0, 16, 9)
+    tol = Tolerance.for_bounds(container.bounds)
+    angles = [0.0, math.pi / 2]
+    ref, _, _ = greedy(parts, angles, container, tol, True)
+    inc = IncrementalSolver(tol, max_bytes=150_000)
+    placed: list[Shape] = []
+    answers = []
+    for s in parts:
+        best = None
+        for a in angles:
+            v = inc.bottom_left(s, s, a, container, tuple(placed))
+            answers.append(None if v is None else (round(v.x, 9), round(v.y, 9)))
+            if v is not None and (best is None or (v.x, v.y) < (best[1].x, best[1].y)):
+                best = (a, v)
+            assert inc.cached_bytes() <= inc.max_bytes or len(inc._states) == 1
+            held = {id(o): o for st in inc._states.values() for o in st.obstacles}
+            assert inc.cached_bytes() == (sum(st.nbytes for st in inc._states.values())
+                                          + sum(o.nbytes for o in held.values()))
+        placed.append(s.placed(best[0], best[1].x, best[1].y))
+    assert answers == ref
+    assert inc.stats["evicted"] > 0
+    assert len(inc._latest) <= len(inc._states)

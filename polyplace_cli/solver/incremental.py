@@ -40,6 +40,9 @@ from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 __all__ = ["IncrementalSolver"]
 
 
+#: what a shapely STRtree over boxes holds per box (the box, about 410 B, and its node), measured by RSS
+_TREE_BYTES_PER_BOX = 480
+
 #: a state this many placed parts behind is rebuilt in one pass rather than extended step by step
 REBUILD_LAG = 24
 
@@ -74,6 +77,13 @@ class _Obstacle:
     goff: int = 0  # global number of this obstacle's first edge
     _tree: object = None
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of its arrays, and of its tree as shapely keeps one box per parallelogram."""
+        e, q = self.edges, self.para
+        arrays = (e.start, e.end, e.prev, e.ring, e.index, e.start_index, e.end_index, q.j, q.k, q.a, q.b, q.lo, q.hi)
+        return sum(a.nbytes for a in arrays) + _TREE_BYTES_PER_BOX * q.count
+
     def pairs(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(segment, parallelogram) index pairs whose bounding boxes meet (tree built once)."""
         if self.para.count == 0 or len(lo) == 0:
@@ -103,6 +113,11 @@ class _State:
     bad0: np.ndarray  # (N,) p0 known infeasible (forever: feasibility only shrinks)
     bad1: np.ndarray
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of this state's own arrays (the obstacles are shared with its neighbours)."""
+        return sum(a.nbytes for a in (self.p0, self.p1, self.lab, self.lab0, self.lab1, self.bad0, self.bad1))
+
 
 class IncrementalSolver:
     """Bottom-left queries of many parts over layouts that grow one placed part at a time.
@@ -111,18 +126,28 @@ class IncrementalSolver:
     part (and orientation) for the caches, ``part`` its shape, ``placed`` the
     placed (already grown) shapes in placement order. Shapes are recognized
     by identity: pass the same objects again for the prefix to be reused.
+
+    The cache of states is bounded by ``max_bytes`` (their pieces, and the
+    obstacles they hold, each counted once however many states share it) and
+    by ``max_states``, least recently used first out: a run of thousands of
+    parts keeps the states of the sheets it is filling, not of every sheet
+    and part type it is done with.
     """
 
-    def __init__(self, tol: Tolerance, part_in_part: bool = True, max_states: int = 4096):
+    def __init__(self, tol: Tolerance, part_in_part: bool = True, max_states: int = 4096,
+                 max_bytes: int = 512 << 20):
         self.tol = tol
         self.part_in_part = part_in_part
         self.max_states = max_states
+        self.max_bytes = max_bytes
         self._states: OrderedDict = OrderedDict()
-        self._latest: dict = {}
+        self._bytes = 0
+        self._held: dict = {}  # id(obstacle) -> [cached states holding it, its bytes]
+        # the latest state per (part, angle, container), while the cache holds it
+        self._latest = weakref.WeakValueDictionary()
         self._parts: dict = {}
-        self._allowed: dict = {}
         self._eroded_owner = weakref.WeakValueDictionary()
-        self.stats = {"queries": 0, "extended": 0, "started": 0, "feasibility_tests": 0}
+        self.stats = {"queries": 0, "extended": 0, "started": 0, "feasibility_tests": 0, "evicted": 0}
 
     # -- states ------------------------------------------------------------------
     def _part(self, key, part: Shape, angle: float) -> PartEdges:
@@ -179,10 +204,37 @@ class IncrementalSolver:
 
     def _remember(self, base, state: _State) -> None:
         k = base + tuple(id(p) for p in state.placed)
+        old = self._states.pop(k, None)
+        if old is not None:
+            self._release(old)
         self._states[k] = state
-        self._states.move_to_end(k)
-        while len(self._states) > self.max_states:
-            self._states.popitem(last=False)
+        self._hold(state)
+        while len(self._states) > 1 and (len(self._states) > self.max_states or self._bytes > self.max_bytes):
+            _, gone = self._states.popitem(last=False)
+            self._release(gone)
+            self.stats["evicted"] += 1
+
+    def _hold(self, state: _State) -> None:
+        self._bytes += state.nbytes
+        for ob in state.obstacles:
+            h = self._held.get(id(ob))
+            if h is None:
+                h = self._held[id(ob)] = [0, ob.nbytes]
+                self._bytes += h[1]
+            h[0] += 1
+
+    def _release(self, state: _State) -> None:
+        self._bytes -= state.nbytes
+        for ob in state.obstacles:
+            h = self._held[id(ob)]
+            h[0] -= 1
+            if h[0] == 0:
+                del self._held[id(ob)]
+                self._bytes -= h[1]
+
+    def cached_bytes(self) -> int:
+        """What the cached states hold, by the same count as ``max_bytes``."""
+        return self._bytes
 
     def _build(self, P: PartEdges, container: Shape, placed: tuple[Shape, ...]) -> _State:
         """The state for ``placed`` from nothing, in one vectorized pass."""
