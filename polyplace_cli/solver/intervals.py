@@ -120,29 +120,67 @@ def parallelograms(P: PartEdges, E: ObstacleEdges, tol: float, j_sel=None, k_sel
     return Parallelograms(j_sel, k_sel, a, b, lo, hi)
 
 
-@dataclass(frozen=True, eq=False)
 class FreeIntervals:
     """Free sub-intervals ``[x0, x1]`` of contact segments, with what ends them.
 
     ``end0``/``end1`` name the blocking side at each end: ``-1`` for the
     contact segment's own end point, else ``4 * row + q`` (row into the
     examined pairs, q as in ``parallelograms``).
+
+    Every (contact, parallelogram) pair examined is kept, with its exact
+    sides ``alpha ξ < beta`` (``pair_alpha``, ``pair_beta``: (rows, 4), made
+    on first use from the two strips' columns: ``alpha[:, 1] == -alpha[:, 0]``,
+    ``alpha[:, 3] == -alpha[:, 2]``).
     """
 
-    contact: np.ndarray  # (f,) index into the ContactSegments
-    x0: np.ndarray
-    x1: np.ndarray
-    end0: np.ndarray
-    end1: np.ndarray
-    #: every (contact, parallelogram) pair examined, with its exact sides ``alpha ξ < beta``
-    pair_contact: np.ndarray
-    pair_parallelogram: np.ndarray
-    pair_alpha: np.ndarray
-    pair_beta: np.ndarray
+    __slots__ = ("contact", "x0", "x1", "end0", "end1", "pair_contact", "pair_parallelogram",
+                 "_al0", "_al2", "_beta", "_alpha4", "_beta4")
+
+    def __init__(self, contact, x0, x1, end0, end1, pair_contact, pair_parallelogram, al0, al2, exact_beta):
+        self.contact = contact  # (f,) index into the ContactSegments
+        self.x0 = x0
+        self.x1 = x1
+        self.end0 = end0
+        self.end1 = end1
+        self.pair_contact = pair_contact
+        self.pair_parallelogram = pair_parallelogram
+        self._al0 = al0  # (rows,) alpha of side 0 (side 1: its negative)
+        self._al2 = al2  # (rows,) alpha of side 2 (side 3: its negative)
+        self._beta = exact_beta  # four (rows,) columns: exact beta of each side
+        self._alpha4 = self._beta4 = None
 
     @property
     def count(self) -> int:
         return len(self.contact)
+
+    @property
+    def pair_alpha(self) -> np.ndarray:
+        if self._alpha4 is None:
+            a = np.empty((len(self._al0), 4))
+            a[:, 0] = self._al0
+            a[:, 1] = -self._al0
+            a[:, 2] = self._al2
+            a[:, 3] = -self._al2
+            self._alpha4 = a
+        return self._alpha4
+
+    @property
+    def pair_beta(self) -> np.ndarray:
+        if self._beta4 is None:
+            self._beta4 = np.column_stack(self._beta) if len(self._al0) else np.zeros((0, 4))
+        return self._beta4
+
+    def side_ratio(self, code: np.ndarray) -> np.ndarray:
+        """``beta / alpha`` of the sides named by end codes (all ``>= 0``): where each is met."""
+        row, q = np.divmod(code, 4)
+        out = np.empty(len(code))
+        for side in range(4):
+            m = q == side
+            if m.any():
+                r = row[m]
+                al = self._al0[r] if side < 2 else self._al2[r]
+                out[m] = self._beta[side][r] / (al if side % 2 == 0 else -al)
+        return out
 
 
 def _envelopes(lo: np.ndarray, hi: np.ndarray):
@@ -172,23 +210,26 @@ def _sides(Q: Parallelograms):
 
 
 def _strip(al: np.ndarray, be_lo: np.ndarray, be_hi: np.ndarray):
-    """One strip ``al ξ < be_lo`` and ``-al ξ < be_hi`` as a ξ-interval (λ, μ) and its sides.
+    """One strip ``al ξ < be_lo`` and ``-al ξ < be_hi`` as a ξ-interval (λ, μ).
 
-    ``neg`` (``al < 0``) says which side is the lower bound. ``al == 0``: the
-    whole line or nothing (``never``).
+    ``neg`` (``al < 0``) says which side is the lower bound: λ is
+    ``be_lo / al`` then, else ``-be_hi / al``. The strip has positive width,
+    so that is the smaller of the two ratios unless rounding made its sides
+    cross: such rows, and rows with ``al == 0`` and some ``be <= 0`` (the
+    line misses the strip), are ``never`` blocked.
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         r_lo = be_lo / al
         r_hi = -(be_hi / al)  # = be_hi / -al exactly
-    neg = al < 0
-    lam = np.where(neg, r_lo, r_hi)
-    mu = np.where(neg, r_hi, r_lo)
+        neg = al < 0
+        lam = np.minimum(r_lo, r_hi)
+        mu = np.maximum(r_lo, r_hi)
+        never = (r_lo > r_hi) == neg  # crossed sides (equal ratios: an empty interval anyway)
     zero = al == 0
-    never = None
     if zero.any():
         lam[zero] = -np.inf
         mu[zero] = np.inf
-        never = zero & ((be_lo <= 0) | (be_hi <= 0))
+        never[zero] = (be_lo[zero] <= 0) | (be_hi[zero] <= 0)
     return lam, mu, neg, never
 
 
@@ -206,46 +247,43 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
     cdx, cdy = C.b[:, 0] - cax, C.b[:, 1] - cay
     # first the strip of the two sides parallel to the obstacle edge (q = 0, 1): most pairs
     # whose boxes meet miss it, and the other strip (q = 2, 3) is computed only for the rest
-    Ax, Ay, Dx, Dy = cax[ci], cay[ci], cdx[ci], cdy[ci]
+    Dx, Dy = cdx[ci], cdy[ci]
     nx, ny = n0x[pi], n0y[pi]
     al0 = nx * Dx + ny * Dy
-    aA0 = nx * Ax + ny * Ay
+    aA0 = nx * cax[ci] + ny * cay[ci]
     be0 = b0[pi] - aA0
     be1 = b1[pi] + aA0
     lam01, mu01, neg01, never01 = _strip(al0, be0, be1)
     hit = np.maximum(lam01, 0.0) < np.minimum(mu01, 1.0)
-    if never01 is not None:
-        hit &= ~never01
+    hit &= ~never01
     sel = np.flatnonzero(hit)
     ci, pi = ci[sel], pi[sel]
-    Ax, Ay, Dx, Dy, al0, be0, be1, lam01, mu01, neg01 = (
-        v[sel] for v in (Ax, Ay, Dx, Dy, al0, be0, be1, lam01, mu01, neg01))
+    Dx, Dy, al0, be0, be1, lam01, mu01, neg01 = (v[sel] for v in (Dx, Dy, al0, be0, be1, lam01, mu01, neg01))
     nx, ny = n2x[pi], n2y[pi]
     al2 = nx * Dx + ny * Dy
-    aA2 = nx * Ax + ny * Ay
+    aA2 = nx * cax[ci] + ny * cay[ci]
     be2 = b2[pi] - aA2
     be3 = b3[pi] + aA2
     lam23, mu23, neg23, never = _strip(al2, be2, be3)
-    # the active side of each bound; ties go to the lower q (as an argmax over q would)
-    up_lam = lam23 > lam01
-    lam = np.where(up_lam, lam23, lam01)
-    q_lam = np.where(up_lam, np.where(neg23, 2, 3), np.where(neg01, 0, 1))
-    dn_mu = mu23 < mu01
-    mu = np.where(dn_mu, mu23, mu01)
-    q_mu = np.where(dn_mu, np.where(neg23, 3, 2), np.where(neg01, 1, 0))
-    n_rows = len(ci)
-    rows4 = 4 * np.arange(n_rows)
+    lam = np.maximum(lam01, lam23)
+    mu = np.minimum(mu01, mu23)
     # open intervals: ξ = 0 is blocked only where λ < 0, ξ = 1 only where μ > 1
     blocked = np.maximum(lam, 0.0) < np.minimum(mu, 1.0)
-    if never is not None:
-        blocked &= ~never
+    blocked &= ~never
     # a contact one interval covers whole (ends included) has no free interval: drop its rows
     covered = np.zeros(C.count, dtype=bool)
     covered[ci[blocked & (lam < 0) & (mu > 1)]] = True
     bsel = np.flatnonzero(blocked & ~covered[ci])
     c_b, lam, mu = ci[bsel], lam[bsel], mu[bsel]
-    end_lam = np.where(lam > 0, rows4[bsel] + q_lam[bsel], -1)
-    end_mu = np.where(mu < 1, rows4[bsel] + q_mu[bsel], -1)
+    # the active side of each bound; ties go to the lower q (as an argmax over q would):
+    # λ is side 0 of the first strip where al0 < 0, else side 1; side 2 of the second where al2 < 0, else 3
+    n01, n23 = neg01[bsel], neg23[bsel]
+    up = lam23[bsel] > lam01[bsel]
+    q_lam = np.where(up, 3 - n23, 1 - n01)
+    dn = mu23[bsel] < mu01[bsel]
+    q_mu = np.where(dn, 2 + n23, n01.astype(np.int64))
+    end_lam = np.where(lam > 0, 4 * bsel + q_lam, -1)
+    end_mu = np.where(mu < 1, 4 * bsel + q_mu, -1)
 
     # sweep: sort by (contact, λ); a running maximum of μ per contact
     order = _order_by_contact_then(c_b, lam)
@@ -286,23 +324,17 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
     x1 = np.concatenate([lam[g_before], np.ones(len(li) + n_u)])
     e0 = np.concatenate([gb_e0, end_mu[holder[li]], np.full(n_u, -1)]).astype(int)
     e1 = np.concatenate([end_lam[g_before], np.full(len(li) + n_u, -1)]).astype(int)
-    alpha = np.empty((n_rows, 4))
-    alpha[:, 0] = al0
-    alpha[:, 1] = -al0
-    alpha[:, 2] = al2
-    alpha[:, 3] = -al2
-    exact_beta = np.empty((n_rows, 4))  # the unshrunk sides: b_q carried -tol
-    for q, be in enumerate((be0, be1, be2, be3)):
-        np.add(be, tol, out=exact_beta[:, q])
-    x0 = _snap(x0, e0, alpha, exact_beta)
-    x1 = _snap(x1, e1, alpha, exact_beta)
+    # the unshrunk sides: b_q carried -tol
+    F = FreeIntervals(contact, x0, x1, e0, e1, ci, pi, al0, al2, tuple(be + tol for be in (be0, be1, be2, be3)))
+    F.x0 = x0 = _snap(x0, e0, F)
+    F.x1 = x1 = _snap(x1, e1, F)
     # an overlap shallower than tol is touching: snapped ends may cross; meet in the middle
     crossed = x0 > x1
     if crossed.any():
         mid = 0.5 * (x0 + x1)
-        x0 = np.where(crossed, mid, x0)
-        x1 = np.where(crossed, mid, x1)
-    return FreeIntervals(contact, x0, x1, e0, e1, ci, pi, alpha, exact_beta)
+        F.x0 = np.where(crossed, mid, x0)
+        F.x1 = np.where(crossed, mid, x1)
+    return F
 
 
 def _order_by_contact_then(c: np.ndarray, lam: np.ndarray) -> np.ndarray:
@@ -314,17 +346,16 @@ def _order_by_contact_then(c: np.ndarray, lam: np.ndarray) -> np.ndarray:
     return np.argsort(z, kind="stable")
 
 
-def _snap(x: np.ndarray, code: np.ndarray, alpha: np.ndarray, exact_beta: np.ndarray) -> np.ndarray:
+def _snap(x: np.ndarray, code: np.ndarray, F: FreeIntervals) -> np.ndarray:
     """Move interval ends from the shrunk parallelogram side to the exact one.
 
     The shrunk sides decide *whether* a crossing blocks (§7); the double
     contact itself is where the unshrunk side - the other contact's line - is
     met, so exact fits come out exact.
     """
-    has = code >= 0
-    if not has.any():
+    has = np.flatnonzero(code >= 0)
+    if not len(has):
         return x
-    row, q = np.divmod(code[has], 4)
     x = x.copy()
-    x[has] = np.clip(exact_beta[row, q] / alpha[row, q], 0.0, 1.0)
+    x[has] = np.clip(F.side_ratio(code[has]), 0.0, 1.0)
     return x
