@@ -92,6 +92,21 @@ class _Near:
         return hit
 
 
+def _make(cls, **fields):
+    """An instance of a frozen dataclass (no ``__post_init__``) from all its fields, without the
+    per-field ``object.__setattr__`` of its ``__init__``: the free space makes thousands."""
+    obj = object.__new__(cls)
+    obj.__dict__.update(fields)
+    return obj
+
+
+def _union_faces(faces):
+    """The union of polygonized faces: they tile it edge to edge (faces of one noded
+    arrangement), so a coverage union does, ~10x faster than an overlay union."""
+    g = shapely.coverage_union_all(faces)
+    return g if g.is_valid else shapely.union_all(faces)
+
+
 def _contact_key(c: Contact):
     return (c.kind.value, c.part_ring, c.part_index, c.obstacle_ring, c.obstacle_index)
 
@@ -389,7 +404,7 @@ class FixedAngleSolver:
                 reps = shapely.point_on_surface(polys)
                 ok = self.allowed.contains(part, angle, shapely.get_coordinates(reps))
                 faces = [p for p, good in zip(polys, ok) if good and p.area > tol * tol]
-        regions_geom = shapely.union_all(faces) if faces else shapely.Polygon()
+        regions_geom = _union_faces(faces) if faces else shapely.Polygon()
         for poly in shapely.get_parts(regions_geom):
             if poly.is_empty or poly.geom_type != "Polygon":
                 continue
@@ -427,17 +442,19 @@ class FixedAngleSolver:
         own, other = self._end_contacts(pc, which[e], first[e])
         xy = ends[e].tolist()
         made: dict[tuple, Contact] = {}
+        kinds = (ContactKind.EDGE_VERTEX, ContactKind.VERTEX_EDGE)
 
         def contact(t):
             c = made.get(t)
             if c is None:
-                c = made[t] = Contact(ContactKind.EDGE_VERTEX if t[0] == 0 else ContactKind.VERTEX_EDGE, *t[1:])
+                c = made[t] = _make(Contact, kind=kinds[t[0]], part_ring=t[1], part_index=t[2],
+                                    obstacle_ring=t[3], obstacle_index=t[4])
             return c
 
         for (x, y), t0, t1, iso in zip(xy, own, other, isolated[keep].tolist()):
             # sorted as _contact_key sorts: edge-vertex before vertex-edge, then the numbers
             pair = (contact(t0),) if t0 == t1 else (contact(t0), contact(t1)) if t0 < t1 else (contact(t1), contact(t0))
-            fv = FreeVertex(x, y, pair, angle)
+            fv = _make(FreeVertex, x=x, y=y, contacts=pair, angle=angle)
             out.vertices.append(fv)
             if iso:
                 out.points.append(fv)
