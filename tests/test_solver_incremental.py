@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from polyplace_cli.geometry import Shape, Tolerance
 from polyplace_cli.solver import FixedAngleSolver, ObstacleSet
+from polyplace_cli.solver.contacts import part_edges
 from polyplace_cli.solver.incremental import IncrementalSolver
 
 from shapes import comb, frame, l_shape, rect, star, star_polygons
@@ -140,3 +141,92 @@ def test_a_small_state_cache_gives_the_same_answers_and_stays_in_its_bound():
     assert answers == ref
     assert inc.stats["evicted"] > 0
     assert len(inc._latest) <= len(inc._states)
+
+
+@pytest.fixture
+def chunked(monkeypatch):
+    """Every obstacle paired by runs of edges, as large part pairs are."""
+    from polyplace_cli.solver import obstacle_pairs
+
+    monkeypatch.setattr(obstacle_pairs, "LARGE_PAIRS", 0)
+    monkeypatch.setattr(obstacle_pairs, "BLOCK_PAIRS", 7)  # contacts found in many small blocks too
+
+
+@pytest.mark.parametrize("part_in_part", [True, False])
+def test_runs_of_edges_give_the_full_solvers_answers(chunked, part_in_part):
+    parts = [frame(4, 2), rect(0, 0, 2, 2), star(5, 0.6, 1.4), comb(3, 3, 2, 1), l_shape(3, 1), rect(0, 0, 1, 3)] * 3
+    container = Shape(rect(0, 0, 16, 9).outer, (rect(7, 3, 9, 5).outer,))
+    tol = Tolerance.for_bounds(container.bounds)
+    angles = [0.0, math.pi / 2]
+    a, _, _ = greedy(parts, angles, container, tol, False, part_in_part)
+    b, _, inc = greedy(parts, angles, container, tol, True, part_in_part)
+    assert a == b
+    assert inc.stats["extended"] > 0
+
+
+def test_runs_of_edges_keep_exact_fits(chunked):
+    sq = rect(0, 0, 5, 5)
+    container = rect(0, 0, 10, 10)
+    tol = Tolerance.for_bounds(container.bounds)
+    answers, _, _ = greedy([sq] * 4, [0.0], container, tol, True)
+    assert answers == [(0.0, 0.0), (0.0, 5.0), (5.0, 0.0), (5.0, 5.0)]
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                  HealthCheck.function_scoped_fixture])
+@given(shapes=st.lists(star_polygons(max_points=9, scale=1.5), min_size=3, max_size=6),
+       angle=st.floats(0, 2 * math.pi))
+def test_hypothesis_runs_of_edges(chunked, shapes, angle):
+    container = rect(0, 0, 12, 7)
+    tol = Tolerance.for_bounds(container.bounds)
+    a, _, _ = greedy(shapes, [angle], container, tol, False)
+    b, _, _ = greedy(shapes, [angle], container, tol, True)
+    assert a == b
+
+
+def wavy(v: int, cx: float = 40.0, cy: float = 40.0) -> Shape:
+    t = 2 * np.pi * np.arange(v) / v
+    r = 30 + 3 * np.sin(7 * t) + 1.5 * np.sin(19 * t)
+    return Shape(np.column_stack([cx + r * np.cos(t), cy + r * np.sin(t)]))
+
+
+def test_a_finely_flattened_part_meets_its_copy_in_little_memory():
+    # 2,000-vertex copies meeting ran out of 6 GiB (every one of the 4 million parallelograms was made
+    # and boxed in a tree); now only the ~70,000 the contacts reach are. 600 vertices keep the test quick.
+    import tracemalloc
+
+    from polyplace_cli.solver import obstacle_pairs
+
+    part = wavy(600)
+    container = rect(0, 0, 400, 400)
+    tol = Tolerance.for_bounds(container.bounds)
+    inc = IncrementalSolver(tol)
+    v = inc.bottom_left(part, part, 0.0, container, ())
+    first = part.placed(0.0, v.x, v.y)
+    tracemalloc.start()
+    w = inc.bottom_left(part, part, 0.0, container, (first,))
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    full = FixedAngleSolver(ObstacleSet(container, (first,)), tol).bottom_left(part, 0.0)
+    assert (w.x, w.y) == pytest.approx((full.x, full.y), abs=1e-9)
+    assert part.outer.shape[0] ** 2 > obstacle_pairs.LARGE_PAIRS  # this is the large-pair path
+    assert peak < 60e6, peak  # 16 MB; the dense path peaked at 181 MB here (360,000 parallelograms, boxed)
+
+
+def test_contacts_in_blocks_are_the_contacts_in_the_same_order():
+    from polyplace_cli.solver import obstacle_pairs
+    from polyplace_cli.solver.contacts import contact_segments
+    from polyplace_cli.solver.incremental import _edges_of
+
+    tol = Tolerance.for_bounds((0, 0, 100, 100))
+    P = part_edges(wavy(97), 0.3, tol.position)
+    E = _edges_of(wavy(131, 45, 38), tol.position, True, 1, 1)
+    whole = contact_segments(P, E)
+    old = obstacle_pairs.BLOCK_PAIRS
+    obstacle_pairs.BLOCK_PAIRS = 500
+    try:
+        blocks = obstacle_pairs.contacts_in_blocks(P, E)
+    finally:
+        obstacle_pairs.BLOCK_PAIRS = old
+    for f in ("a", "b", "kind", "pj", "ek"):
+        assert np.array_equal(getattr(whole, f), getattr(blocks, f)), f

@@ -31,17 +31,15 @@ import numpy as np
 import shapely
 
 from ..geometry import Shape, Tolerance
-from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, contact_segments, part_edges
+from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, part_edges
 from .feasibility import AllowedRegion
 from .fixed import WINDOW_SLACK
-from .intervals import Parallelograms, free_intervals, next_in_ring, parallelograms
+from .intervals import Parallelograms, candidate_pairs, free_intervals, next_in_ring
+from .obstacle_pairs import DenseObstacle, concat_parallelograms, contacts_in_blocks, make_obstacle
 from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 
 __all__ = ["IncrementalSolver"]
 
-
-#: what a shapely STRtree over boxes holds per box (the box, about 410 B, and its node), measured by RSS
-_TREE_BYTES_PER_BOX = 480
 
 #: a state this many placed parts behind is rebuilt in one pass rather than extended step by step
 REBUILD_LAG = 24
@@ -60,48 +58,13 @@ def _edges_of(shape: Shape, eps: float, reverse: bool, rings: int, ring0: int) -
     return ObstacleEdges(s, e, p, ring, ix, si, ei)
 
 
-def _concat_para(qs: list[Parallelograms]) -> Parallelograms:
-    return Parallelograms(np.concatenate([q.j for q in qs]), np.concatenate([q.k for q in qs]),
-                          np.concatenate([q.a for q in qs]), np.concatenate([q.b for q in qs]),
-                          np.concatenate([q.lo for q in qs]), np.concatenate([q.hi for q in qs]))
-
-
-@dataclass(eq=False)
-class _Obstacle:
-    """One obstacle (the container, or a placed part) as seen by one part at one angle."""
-
-    edges: ObstacleEdges  # rings numbered globally
-    para: Parallelograms  # forbidden parallelograms of (part edge, this obstacle's edge)
-    lo: np.ndarray  # bounding box of the translations where the part meets it
-    hi: np.ndarray
-    goff: int = 0  # global number of this obstacle's first edge
-    _tree: object = None
-
-    @property
-    def nbytes(self) -> int:
-        """Bytes of its arrays, and of its tree as shapely keeps one box per parallelogram."""
-        e, q = self.edges, self.para
-        arrays = (e.start, e.end, e.prev, e.ring, e.index, e.start_index, e.end_index, q.j, q.k, q.a, q.b, q.lo, q.hi)
-        return sum(a.nbytes for a in arrays) + _TREE_BYTES_PER_BOX * q.count
-
-    def pairs(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(segment, parallelogram) index pairs whose bounding boxes meet (tree built once)."""
-        if self.para.count == 0 or len(lo) == 0:
-            z = np.zeros(0, dtype=int)
-            return z, z
-        if self._tree is None:
-            q = self.para
-            self._tree = shapely.STRtree(shapely.box(q.lo[:, 0], q.lo[:, 1], q.hi[:, 0], q.hi[:, 1]))
-        return self._tree.query(shapely.box(lo[:, 0], lo[:, 1], hi[:, 0], hi[:, 1]))
-
-
 @dataclass(eq=False)
 class _State:
     """Contact regions of one part at one angle against a container and placed parts."""
 
     placed: tuple[Shape, ...]
     rings: int  # obstacle rings so far (global numbering)
-    obstacles: list[_Obstacle]
+    obstacles: list  # DenseObstacle or ChunkedObstacle, in order
     p0: np.ndarray  # (N, 2) piece ends
     p1: np.ndarray
     # contacts as (q, j, g): q = 0 part vertex j on edge g, 1 part vertex next(j) on edge g,
@@ -162,14 +125,12 @@ class IncrementalSolver:
         slack = WINDOW_SLACK * self.tol.position
         return container.outer.min(axis=0) - plo - slack, container.outer.max(axis=0) - phi + slack
 
-    def _obstacle(self, P: PartEdges, shape: Shape, reverse: bool, ring0: int, goff: int) -> _Obstacle:
+    def _obstacle(self, P: PartEdges, shape: Shape, reverse: bool, ring0: int, goff: int):
         rings = len(shape.rings) if (not reverse or self.part_in_part) else 1
         E = _edges_of(shape, self.tol.position, reverse, rings, ring0)
-        Q = parallelograms(P, E, self.tol.position)
-        Q = Parallelograms(Q.j, Q.k + goff, Q.a, Q.b, Q.lo, Q.hi)  # k: global edge numbers
         b = np.asarray(shape.bounds)
         plo, phi = P.start.min(axis=0), P.start.max(axis=0)
-        return _Obstacle(E, Q, b[:2] - phi, b[2:] - plo, goff)
+        return make_obstacle(P, E, self.tol.position, b[:2] - phi, b[2:] - plo, goff)
 
     def _state(self, key, part: Shape, angle: float, container: Shape, placed: tuple[Shape, ...]) -> _State:
         ids = tuple(id(p) for p in placed)
@@ -247,7 +208,7 @@ class IncrementalSolver:
         state = _State(tuple(placed), rings, obs, *self._empty())
         edges = ObstacleEdges(*(np.concatenate([getattr(o.edges, f) for o in obs]) for f in
                                 ("start", "end", "prev", "ring", "index", "start_index", "end_index")))
-        return self._add_pieces(P, container, state, contact_segments(P, edges), obs, per_obstacle=False)
+        return self._add_pieces(P, container, state, contacts_in_blocks(P, edges), obs, per_obstacle=False)
 
     @staticmethod
     def _empty():
@@ -268,16 +229,16 @@ class IncrementalSolver:
         parts = [tuple(a[keep] for a in (state.p0, state.p1, state.lab, state.lab0, state.lab1, state.bad0,
                                          state.bad1))]
         idx = np.nonzero(near)[0]
-        if len(idx) and ob.para.count:
+        ci, pi, Q = ob.candidates(lo[idx], hi[idx])
+        if len(ci):
             C = ContactSegments(state.p0[idx], state.p1[idx], np.zeros(len(idx), dtype=int), idx, idx)
-            ci, pi = ob.pairs(lo[idx], hi[idx])
-            F = free_intervals(C, ob.para, self.tol.position, ci, pi)
+            F = free_intervals(C, Q, self.tol.position, ci, pi)
             src = idx[F.contact]
             d = state.p1[src] - state.p0[src]
             n0 = state.p0[src] + F.x0[:, None] * d
             n1 = state.p0[src] + F.x1[:, None] * d
-            l0 = np.where((F.end0 < 0)[:, None], state.lab0[src], _clip_labels(ob.para, F, F.end0))
-            l1 = np.where((F.end1 < 0)[:, None], state.lab1[src], _clip_labels(ob.para, F, F.end1))
+            l0 = np.where((F.end0 < 0)[:, None], state.lab0[src], _clip_labels(Q, F, F.end0))
+            l1 = np.where((F.end1 < 0)[:, None], state.lab1[src], _clip_labels(Q, F, F.end1))
             b0 = np.where(F.end0 < 0, state.bad0[src], False)
             b1 = np.where(F.end1 < 0, state.bad1[src], False)
             parts.append((n0, n1, state.lab[src], l0, l1, b0, b1))
@@ -291,7 +252,7 @@ class IncrementalSolver:
         his = np.array([o.hi for o in merged.obstacles])
         meet = np.all(his >= ob.lo, axis=1) & np.all(los <= ob.hi, axis=1)
         nearby = [merged.obstacles[i] for i in np.nonzero(meet)[0]]
-        C = contact_segments(P, ob.edges)
+        C = contacts_in_blocks(P, ob.edges)
         C = ContactSegments(C.a, C.b, C.kind, C.pj, C.ek + ob.goff)
         return self._add_pieces(P, container, merged, C, nearby, per_obstacle=True)
 
@@ -303,18 +264,25 @@ class IncrementalSolver:
         C = C.take(ok)
         if C.count == 0:
             return state
-        Qall = _concat_para([o.para for o in nearby])
-        if not per_obstacle:
-            F = free_intervals(C, Qall, self.tol.position)
-        else:
-            lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
-            cis, pis, off = [], [], 0
-            for o in nearby:
-                ci, pi = o.pairs(lo, hi)
+        lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
+        dense = [o for o in nearby if isinstance(o, DenseObstacle)]
+        Qs, cis, pis, off = [], [], [], 0
+        if dense and not per_obstacle:
+            # one pass over everything: one tree over all their parallelograms
+            Q = concat_parallelograms([o.para for o in dense])
+            ci, pi = candidate_pairs(C, Q)
+            Qs, cis, pis, off = [Q], [ci], [pi], Q.count
+        for o in nearby:
+            if per_obstacle or not isinstance(o, DenseObstacle):
+                ci, pi, Q = o.candidates(lo, hi)
+                Qs.append(Q)
                 cis.append(ci)
                 pis.append(pi + off)
-                off += o.para.count
-            F = free_intervals(C, Qall, self.tol.position, np.concatenate(cis), np.concatenate(pis))
+                off += Q.count
+        Qall = concat_parallelograms(Qs)
+        z = np.zeros(0, dtype=int)
+        F = free_intervals(C, Qall, self.tol.position, np.concatenate(cis) if cis else z,
+                           np.concatenate(pis) if pis else z)
         c = F.contact
         a = C.a[c]
         d = C.b[c] - a
