@@ -199,14 +199,10 @@ def candidate_pairs(C: ContactSegments, Q: Parallelograms) -> tuple[np.ndarray, 
 
 
 def _sides(Q: Parallelograms):
-    """Contiguous columns of the two strips' normals and the four offsets."""
-    got = Q.__dict__.get("_sides")
-    if got is None:
-        a, b = Q.a, Q.b
-        got = tuple(np.ascontiguousarray(v) for v in (a[:, 0, 0], a[:, 0, 1], a[:, 2, 0], a[:, 2, 1],
-                                                       b[:, 0], b[:, 1], b[:, 2], b[:, 3]))
-        Q.__dict__["_sides"] = got  # frozen dataclass: cache beside the fields
-    return got
+    """Columns (views) of the two strips' normals and the four offsets. Not cached on ``Q``:
+    callers that keep parallelograms count their bytes."""
+    a, b = Q.a, Q.b
+    return a[:, 0, 0], a[:, 0, 1], a[:, 2, 0], a[:, 2, 1], b[:, 0], b[:, 1], b[:, 2], b[:, 3]
 
 
 def _strip(al: np.ndarray, be_lo: np.ndarray, be_hi: np.ndarray):
