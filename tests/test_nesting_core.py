@@ -271,3 +271,43 @@ def test_options_are_validated():
         nest([Sheet.parse_spec("10x10")], [part(square(1))], NestOptions(spacing=-1))
     with pytest.raises(InputError, match="--sheets"):
         nest([Sheet.parse_spec("10x10")], [part(square(1))], NestOptions(sheets=0))
+
+
+def _l_part(x: float, y: float, name: str, bump: float = 0.0) -> Part:
+    pts = np.array([(0, 0), (10, 0), (10, 4), (4, 4), (4, 9 + bump), (0, 9)], float) + (x, y)
+    return part(Shape(pts), name)
+
+
+def test_parts_drawn_in_different_places_share_the_solver_and_nest_alike(monkeypatch):
+    # a drawing repeats a part: 24 L-shapes drawn side by side, rotated at 4 angles; each is asked
+    # as the first (nesting/congruent.py), and the layout is the one of 24 separate questions
+    from polyplace_cli.nesting import congruent
+
+    parts = [_l_part(30.0 * i + 0.1 * i, 7.0 * (i % 3) - 1e3, f"L{i}") for i in range(24)]
+    sheet = [Sheet(source=None, kind=SheetKind.RECTANGLE, shape=square(60), name="60x60")]
+    opts = NestOptions(rotations=Rotations.every(4), evaluations=0)
+    shared = nest(sheet, parts, opts)
+    monkeypatch.setattr(congruent.Congruence, "representative", lambda self, s: (s, np.zeros(2)))
+    alone = nest(sheet, parts, opts)
+    assert [p.part.name for p in shared.placements] == [p.part.name for p in alone.placements]
+    for a, b in zip(shared.placements, alone.placements):
+        assert (a.angle_deg, a.x, a.y) == pytest.approx((b.angle_deg, b.x, b.y), abs=1e-9)
+    assert len(shared.placements) == 24
+    assert_no_overlap(shared)
+
+
+def test_a_shape_only_nearly_congruent_is_its_own():
+    from polyplace_cli.geometry import Tolerance
+    from polyplace_cli.nesting.congruent import Congruence
+
+    tol = Tolerance.for_bounds((0, 0, 100, 100))
+    c = Congruence(tol.position)
+    a, b = _l_part(0, 0, "a").shape, _l_part(50, 20, "b").shape
+    near = _l_part(50, 20, "n", bump=10 * tol.position).shape
+    assert c.representative(a) == (a, pytest.approx(np.zeros(2)))
+    rep, d = c.representative(b)
+    assert rep is a and d == pytest.approx((50, 20))
+    assert c.representative(near)[0] is near
+    # holes count: the same outline with a hole is another shape
+    holed = Shape(a.outer + (70, 0), (np.array([(71, 1), (71, 2), (72, 2), (72, 1)], float),))
+    assert c.representative(holed)[0] is holed

@@ -28,6 +28,7 @@ from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from ..solver.types import FreeVertex, ObstacleSet
 from .budget import Budget
+from .congruent import Congruence
 from .items import Orientation, PartType
 
 __all__ = ["Candidate", "Placer", "strict_enabled"]
@@ -77,6 +78,7 @@ class Placer:
         # one incremental solver for the whole run: its states are kept per prefix
         # of each sheet's placed parts, so replayed prefixes cost nothing
         self._incremental = IncrementalSolver(tol, part_in_part)
+        self._congruence = Congruence(tol.position)
         self._rotation_mod = None
 
     # -- the solver, in one place ------------------------------------------
@@ -86,8 +88,14 @@ class Placer:
 
     def _fixed(self, solver, shape: Shape, angle: float) -> FreeVertex | None:
         obstacles, allowed = solver
-        # shapes are recognized by identity: the base shapes of a part type persist for the run
-        return self._incremental.bottom_left(shape, shape, angle, obstacles.container, obstacles.placed, allowed)
+        # shapes are recognized by identity: the base shapes of a part type persist for the run;
+        # a shape that is an earlier one moved is asked as that one (nesting/congruent.py)
+        rep, d = self._congruence.representative(shape)
+        v = self._incremental.bottom_left(rep, rep, angle, obstacles.container, obstacles.placed, allowed)
+        if v is None or rep is shape:
+            return v
+        dx, dy = Congruence.shift(angle, d)
+        return FreeVertex(v.x - float(dx), v.y - float(dy), v.contacts, v.angle)
 
     def _rotating(self, shape: Shape, obstacles: ObstacleSet) -> FreeVertex | None:
         if self._rotation_mod is None:
