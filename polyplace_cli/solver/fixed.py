@@ -41,6 +41,9 @@ __all__ = ["FixedAngleSolver", "free_space", "bottom_left", "is_feasible"]
 #: 100,000-vertex disc exactly 100 from the sheet's edges found no placement with 2)
 WINDOW_SLACK = 64.0
 
+#: the bottom-left query's first slab holds at least this many contacts (all of them if fewer)
+_FIRST_SLAB = 128
+
 #: free intervals shorter than this many tolerances are exact-fit points
 _POINT_TOLERANCES = 16.0
 
@@ -328,7 +331,13 @@ class FixedAngleSolver:
         x_end = float(cmaxx.max())
         width = max(float(P.start[:, 0].max() - P.start[:, 0].min()), 1e3 * slack)
         x0 = -math.inf
-        x1 = float(cminx.min()) + width
+        # the first slab: as wide as the part from the least feasible x, and holding at least
+        # _FIRST_SLAB contacts (a slab costs a few numpy and shapely calls of its own)
+        x1 = max(float(cminx.min()), -math.inf if win is None else float(win[0][0])) + width
+        if C.count <= _FIRST_SLAB:
+            x1 = x_end
+        else:
+            x1 = max(x1, float(np.partition(cminx, _FIRST_SLAB)[_FIRST_SLAB]))
         best: tuple[float, float] | None = None
         best_vertex = None
         while True:
