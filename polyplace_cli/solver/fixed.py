@@ -301,9 +301,11 @@ class FixedAngleSolver:
     def bottom_left(self, part: Shape, angle: float, batch: int | None = None) -> FreeVertex | None:
         """The feasible free double contact of least x, then least y, of the reference point.
 
-        The plane is swept in vertical slabs, left to right, each twice as wide
-        as the one before (the first as wide as the part). A slab computes the
-        contact regions of the contacts meeting it against the parallelograms
+        The plane is swept in vertical slabs, left to right: the first from
+        the least feasible x, as wide as the part and holding at least
+        ``_FIRST_SLAB`` contacts (all of them in a small case), the next as
+        wide as the part, then each twice as wide as the one before. A slab
+        computes the contact regions of the contacts meeting it against the parallelograms
         meeting it, and keeps the free-interval ends inside it: an end is made
         by the intervals around it only (an interval wholly left or right of
         the slab can neither cover it nor move it), so those ends are exactly
