@@ -306,3 +306,19 @@ def test_any_placement_round_trips_through_ezdxf(parts, tmp_path_factory, angle,
             have, want = have[:1], want[:1]
         assert np.allclose(sorted(map(tuple, np.round(have, 6))), sorted(map(tuple, np.round(want, 6))),
                            atol=1e-6 * 1000)
+
+
+def test_lwpolyline_points_are_written_as_ezdxf_would():
+    # build_entity sets an LWPOLYLINE's points in one array (ezdxf's set_points appends them one
+    # by one, quadratic: 100,000 vertices took 30 s to write); same points, widths and bulges
+    import ezdxf
+
+    from polyplace_cli.io.native import EntitySpec, build_entity
+
+    pts = tuple((float(i), float(i % 7), 0.0, 0.0, 0.5 if i % 3 == 0 else 0.0) for i in range(50))
+    spec = EntitySpec("LWPOLYLINE", (("flags", 1), ("layer", "CUT")), pts)
+    doc = ezdxf.new("R2000")
+    ours = build_entity(spec, doc.modelspace())
+    theirs = doc.modelspace().add_lwpolyline([p[:2] + p[2:] for p in pts], format="xyseb", close=True)
+    assert list(ours.get_points("xyseb")) == list(theirs.get_points("xyseb"))
+    assert ours.closed and ours.dxf.layer == "CUT"

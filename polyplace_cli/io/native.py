@@ -189,7 +189,9 @@ def build_entity(s: EntitySpec, layout=None):
     else:
         e = factory.new(s.dxftype, attribs)
     if s.dxftype == "LWPOLYLINE":
-        e.set_points(list(s.points), format="xyseb")
+        # all at once: ezdxf's set_points appends point by point, each a np.concatenate,
+        # quadratic (100,000 vertices took 30 s); the specs hold full (x, y, s, e, b) rows
+        e.lwpoints.set([tuple(map(float, p)) + (0.0,) * (5 - len(p)) for p in s.points])
         e.closed = bool(attribs.get("flags", 0) & 1)
     elif s.dxftype == "SPLINE":
         if s.control_points:
