@@ -65,7 +65,10 @@ def _para_in_window(Q: Parallelograms, win) -> Parallelograms:
     """The parallelograms whose bounding box meets the window (all of them without one)."""
     if win is None:
         return Q
-    keep = np.all(Q.hi >= win[0], axis=1) & np.all(Q.lo <= win[1], axis=1)
+    keep = (Q.hi[:, 0] >= win[0][0]) & (Q.hi[:, 1] >= win[0][1]) & (Q.lo[:, 0] <= win[1][0]) & (Q.lo[:, 1] <= win[1][1])
+    if keep.all():
+        return Q
+    keep = np.flatnonzero(keep)
     return Parallelograms(Q.j[keep], Q.k[keep], Q.a[keep], Q.b[keep], Q.lo[keep], Q.hi[keep])
 
 
