@@ -40,6 +40,7 @@ __all__ = ["ContactSweep", "ZERO", "ONE"]
 ZERO = -1
 ONE = -2
 _A_ZERO = 1e-14
+_END_MARGIN = 1e-12  # overlaps this small (in ξ) at a slab's end are not trusted to be covered
 _SLIVER = 64.0  # a free interval shorter than this many position tolerances may be a tolerance artefact  # |α| below this (relative) is α = 0: the constraint does not depend on ξ
 
 
@@ -67,6 +68,8 @@ class ContactSweep:
         self._Q2 = np.ascontiguousarray(self.Q.reshape(-1, 3))
         self.slab_count = 0
         self.quartics = 0
+        #: angles known to have no free interval (a chain of blocked intervals covers the segment there)
+        self.empty_at: set[float] = set()
         # roots of the crossing of two bound curves, by the pair of their keys (sorted codes, NaN-padded rows)
         self._codes = np.zeros(0, dtype=np.int64)
         self._rt = np.zeros((0, 4))
@@ -321,11 +324,17 @@ class ContactSweep:
             pos = np.searchsorted(self._codes, codes)
         return self._rt[pos]
 
+    def _codes_of(self, k1, k2) -> np.ndarray:
+        """One code per unordered pair of curve keys (the crossing of a and b is that of b and a:
+        its trig2 form is exactly negated, its roots the same)."""
+        k1 = np.asarray(k1, dtype=np.int64)
+        k2 = np.asarray(k2, dtype=np.int64)
+        return (np.minimum(k1, k2) + 2) * (8 * self.K + 8) + (np.maximum(k1, k2) + 2)
+
     def _roots_inside(self, rows, k1, k2, A, B):
         """For each (slab row, curve key, curve key): does the crossing of the two curves fall strictly
         inside the slab? Returns ``(row, theta)`` of the crossings inside."""
-        codes = (k1.astype(np.int64) + 2) * (8 * self.K + 8) + (k2 + 2)
-        R = self._crossing_roots(codes)  # (n, 4)
+        R = self._crossing_roots(self._codes_of(k1, k2))  # (n, 4)
         a, b = A[rows][:, None], B[rows][:, None]
         t = a + np.mod(R - a, 2 * math.pi)
         atol = self.tol.angle
@@ -333,7 +342,118 @@ class ContactSweep:
         r2, c2 = np.nonzero(inside)
         return r2, t[r2, c2]
 
-    def _split_angles(self, A: np.ndarray, B: np.ndarray):
+    def _evaluate_items(self, pairs: np.ndarray, thetas: np.ndarray):
+        """:meth:`evaluate` for single (pair, angle) items: ``(blocking, lam, mu, lkey, ukey)``, each ``(n,)``."""
+        cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)], axis=-1)  # (n, 3)
+        Pv = np.einsum("nqc,nc->nq", self.P[pairs], cs1)
+        Qv = np.einsum("nqc,nc->nq", self.Q[pairs], cs1)
+        Dv = np.einsum("nc,nc->n", self.D[pairs], cs1)
+        sg = np.sign(Dv)
+        a = sg[:, None] * Qv
+        b = self.tau[pairs] - sg[:, None] * Pv
+        small = np.abs(a) <= _A_ZERO * self._scaleQ
+        impossible = (small & (b >= 0)).any(axis=1) | (sg == 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = b / np.where(small, 1.0, a)
+        low = np.where(~small & (a > 0), ratio, -np.inf)
+        upp = np.where(~small & (a < 0), ratio, np.inf)
+        qi, qu = low.argmax(axis=1), upp.argmin(axis=1)
+        n = np.arange(len(pairs))
+        lmax, umin = low[n, qi], upp[n, qu]
+        sbit = (sg > 0).astype(int)
+        lkey = np.where(lmax > 0, pairs * 8 + qi * 2 + sbit, ZERO)
+        ukey = np.where(umin < 1, pairs * 8 + qu * 2 + sbit, ONE)
+        lam, mu = np.maximum(lmax, 0.0), np.minimum(umin, 1.0)
+        # near the thresholds the batch evaluation may decide otherwise: such items count as unknown
+        thr = _A_ZERO * self._scaleQ
+        sure = ((np.abs(a) > 2 * thr) | (np.abs(a) < 0.5 * thr)).all(axis=1)
+        sure &= np.abs(Dv) > 1e-13 * np.abs(self.D[pairs]).sum(axis=1)
+        return ~impossible & (lam < mu), lam, mu, lkey, ukey, sure
+
+    def _chain_cover(self, ev, A: np.ndarray, B: np.ndarray):
+        """Slabs whose segment is blocked all through: ``(covered, closed_a, closed_b)`` per slab.
+
+        At the slab's middle the blocked intervals are followed from ξ = 1 down
+        to ξ = 0 (each step the interval reaching farthest up from below the
+        current one's λ): a chain of intervals overlapping strictly. The chain's
+        pairs keep their bound curves over the slab (their events are cuts), so
+        the chain covers the whole open slab when no two consecutive links'
+        curves meet within it (nor within the angle tolerance of its ends):
+        there is no free interval anywhere in the slab, whatever the other
+        pairs do, and refining it would only make empty leaves. ``closed_a``,
+        ``closed_b``: the chain still covers at the slab's end itself (nothing
+        free there either).
+        """
+        blocking, lam, mu, lkey, ukey = ev
+        T, K = blocking.shape
+        none = np.zeros(T, dtype=bool)
+        if K == 0 or T == 0:
+            return none, none, none
+        L = np.where(blocking, lam, np.inf)
+        order = np.argsort(L, axis=1, kind="stable")
+        Ls = np.take_along_axis(L, order, axis=1)
+        Us = np.take_along_axis(np.where(blocking, mu, -np.inf), order, axis=1)
+        cm = np.maximum.accumulate(Us, axis=1)
+        idx = np.broadcast_to(np.arange(K), (T, K))
+        holder = np.maximum.accumulate(np.where(Us >= cm, idx, 0), axis=1)
+        ok = (cm[:, -1] >= 1.0) & (Ls[:, 0] <= 0.0)
+        rows = np.flatnonzero(ok)
+        if rows.size == 0:
+            return none, none, none
+        # the top of the chain: the first interval (in λ order) reaching ξ = 1
+        z = np.argmax(cm[rows] >= 1.0, axis=1)
+        mem_r, mem_p = [rows], [order[rows, z]]
+        link_r, link_lo, link_hi = [], [], []
+        r, zz = rows, z
+        live = Ls[r, zz] > 0.0
+        while live.any():
+            r, zz = r[live], zz[live]
+            p = holder[r, zz - 1]
+            strict = cm[r, zz - 1] > Ls[r, zz]
+            ok[r[~strict]] = False
+            r, zz, p = r[strict], zz[strict], p[strict]
+            link_r.append(r)
+            link_lo.append(order[r, p])
+            link_hi.append(order[r, zz])
+            mem_r.append(r)
+            mem_p.append(order[r, p])
+            zz = p
+            live = Ls[r, zz] > 0.0
+        mem_r, mem_p = np.concatenate(mem_r), np.concatenate(mem_p)
+        if link_r:
+            link_r, link_lo, link_hi = np.concatenate(link_r), np.concatenate(link_lo), np.concatenate(link_hi)
+        else:
+            link_r = link_lo = link_hi = np.zeros(0, dtype=int)
+        # the links' curves must not meet within the slab or the tolerance of its ends
+        atol = self.tol.angle
+        if link_r.size:
+            k_lo, k_hi = ukey[link_r, link_lo], lkey[link_r, link_hi]
+            R = self._crossing_roots(self._codes_of(k_lo, k_hi))
+            a0 = (A[link_r] - atol)[:, None]
+            t = a0 + np.mod(R - a0, 2 * math.pi)
+            meet = (np.isfinite(t) & (t <= (B[link_r] + atol)[:, None])).any(axis=1)
+            ok[link_r[meet]] = False
+        covered = ok
+        closed = []
+        for ends in (A, B):
+            # the same chain at the slab's end: its pairs still block with the same curves, the links overlap
+            good = covered.copy()
+            m = covered[mem_r]
+            br, bp = mem_r[m], mem_p[m]
+            if br.size:
+                bl, la, mu_, lk, uk, sure = self._evaluate_items(bp, ends[br])
+                same = bl & sure & (lk == lkey[br, bp]) & (uk == ukey[br, bp]) & (mu_ - la > _END_MARGIN)
+                good[br[~same]] = False
+                m = covered[link_r]
+                if m.any():
+                    lr, lo_p, hi_p = link_r[m], link_lo[m], link_hi[m]
+                    _, _, mu_lo, _, _, _ = self._evaluate_items(lo_p, ends[lr])
+                    _, la_hi, _, _, _, _ = self._evaluate_items(hi_p, ends[lr])
+                    good[lr[~(mu_lo - la_hi > _END_MARGIN)]] = False
+            closed.append(good)
+        return covered, closed[0], closed[1]
+
+    def _split_angles(self, A: np.ndarray, B: np.ndarray, evaluated=None):
         """For slabs ``(A[i], B[i])``: ``(slab, theta)`` of every meeting of two bound curves that are
         neighbours along ξ at the slab's middle, strictly inside the slab.
 
@@ -344,7 +464,7 @@ class ContactSweep:
         bound of the same side inside the slab.
         """
         M = 0.5 * (A + B)
-        blocking, lam, mu, lkey, ukey = self.evaluate(M)
+        blocking, lam, mu, lkey, ukey = self.evaluate(M) if evaluated is None else evaluated
         T, K = blocking.shape
         # nesting at the middle: sorted by λ, the interval holding the running maximum of μ before it
         L = np.where(blocking, lam, np.inf)
@@ -391,23 +511,46 @@ class ContactSweep:
     def sweep(self, lo: float, hi: float, events: tuple[np.ndarray, np.ndarray]):
         """Leaf slabs over ``[lo, hi]``: list of ``(a, b, intervals)`` in θ order.
 
-        Slabs are refined level by level, every slab of a level in one batch.
+        Slabs are refined level by level, every slab of a level in one batch. A
+        slab blocked all through by a chain of intervals (:meth:`_chain_cover`)
+        is a leaf at once, with no free interval: refining it could only give
+        empty leaves. The angles where such a slab's chain is known to cover
+        (its ends) are added to ``self.empty_at``: nothing is free there.
         """
         atol = self.tol.angle
         ev = self.relevant_events(events[0], events[1], lo, hi)
+        raw = np.unique(np.concatenate([[lo, hi], ev]))
         cuts = np.unique(np.concatenate([[lo, hi], ev[(ev > lo + atol) & (ev < hi - atol)]]))
         cuts = _merge_sorted(cuts, atol)
         A, B = cuts[:-1].astype(float), cuts[1:].astype(float)
+        # a slab holding an event merged into a cut (or left out near the range's ends) is refined as
+        # before: its pairs may change within it
+        dropped = raw[(raw > lo) & (raw < hi) & ~np.isin(raw, cuts)]
+        pos = np.searchsorted(cuts, dropped, side="right") - 1
+        no_skip = np.zeros(A.size, dtype=bool)
+        no_skip[np.clip(pos, 0, max(A.size - 1, 0))[(pos >= 0) & (pos < A.size)]] = True
         leaves: list[tuple[float, float, list]] = []
         while A.size:
             wide = B - A > 4 * atol
             if (~wide).any():
                 a0, b0 = A[~wide], B[~wide]
                 leaves.extend(zip(a0.tolist(), b0.tolist(), self.free_intervals(0.5 * (a0 + b0))))
-            A, B = A[wide], B[wide]
+            A, B, no_skip = A[wide], B[wide], no_skip[wide]
             if A.size == 0:
                 break
-            slab, th, ev = self._split_angles(A, B)
+            ev = self.evaluate(0.5 * (A + B))
+            covered, closed_a, closed_b = self._chain_cover(ev, A, B)
+            covered &= ~no_skip
+            if covered.any():
+                leaves.extend((a, b, []) for a, b in zip(A[covered].tolist(), B[covered].tolist()))
+                self.empty_at.update(A[covered & closed_a].tolist())
+                self.empty_at.update(B[covered & closed_b].tolist())
+                keep = ~covered
+                A, B, no_skip = A[keep], B[keep], no_skip[keep]
+                ev = tuple(x[keep] for x in ev)
+                if A.size == 0:
+                    break
+            slab, th, ev = self._split_angles(A, B, evaluated=ev)
             has = np.zeros(A.size, dtype=bool)
             has[slab] = True
             if (~has).any():
@@ -435,6 +578,7 @@ class ContactSweep:
             pts_slab, pts_t = pts_slab[keep], pts_t[keep]
             same = pts_slab[1:] == pts_slab[:-1]
             A, B = pts_t[:-1][same], pts_t[1:][same]
+            no_skip = no_skip[pts_slab[:-1][same]]
         leaves.sort(key=lambda leaf: leaf[0])
         self.slab_count += len(leaves)
         return leaves
@@ -548,7 +692,12 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
     out_faces = [Face(cd.contact, lo, hi, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f, sides=sides)
                  for lo, hi, (lk, uk) in records]
     vertices = []
-    at_boundary = [canonical(iv) for iv in sweep.free_intervals(np.array([b[0] for b in boundaries]))] if boundaries else []
+    # the free intervals at each boundary, but where a chain of blocked intervals is known to cover
+    ask = [i for i, b in enumerate(boundaries) if b[0] not in sweep.empty_at]
+    at_boundary = [[] for _ in boundaries]
+    if ask:
+        for i, iv in zip(ask, sweep.free_intervals(np.array([boundaries[i][0] for i in ask]))):
+            at_boundary[i] = canonical(iv)
     for (theta, ending, starting, around), free_here in zip(boundaries, at_boundary):
         xtol = 16 * tol.position / max(seg_length(theta), 1e-300)
         entries = []
