@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT))
 
 from polyplace_cli.geometry import Shape, Tolerance  # noqa: E402
 from polyplace_cli.solver import FixedAngleSolver, ObstacleSet  # noqa: E402
+from polyplace_cli.solver.intervals import candidate_pairs, free_intervals  # noqa: E402
 
 ANCHORS = ROOT.parent / "shared" / "anchors"
 
@@ -94,10 +95,29 @@ def bench_case(peer_python: str | None) -> dict:
     full()
     res["ours_best"], res["ours_median"], fs = best_of(full)
     res["bl_best"], res["bl_median"], v = best_of(bl)
+    res["stages"] = stages(part, obs, tol, res["ours_best"])
     area = sum(shapely.Polygon(r.shell, list(r.holes)).area for r in fs.regions)
     res.update(ours_area=area, ours_components=len(fs.regions), ours_segments=len(fs.segments),
                ours_points=len(fs.points), ours_vertices=len(fs.vertices), ours_bottom_left=(v.x, v.y))
     return res
+
+
+def stages(part, obs, tol, full_best: float) -> list[tuple[str, float]]:
+    """Where the full free space's time goes: best-of times of its steps, run one by one."""
+    s = FixedAngleSolver(obs, tol)
+    P, C, Q, _ = s._prepared(part, 0.0)
+    ci, pi = candidate_pairs(C, Q)
+    prep = best_of(lambda: s._prepared(part, 0.0))[0]
+    pairs = best_of(lambda: candidate_pairs(C, Q))[0]
+    sweep = best_of(lambda: free_intervals(C, Q, tol.position, ci, pi))[0]
+    pieces = best_of(lambda: s.pieces(part, 0.0))[0]
+    return [
+        (f"contacts and parallelograms ({C.count} contacts, {Q.count} parallelograms)", prep),
+        (f"pairing them by bounding box (STRtree: {len(ci)} pairs)", pairs),
+        ("the interval sweep (`intervals.free_intervals`)", sweep),
+        ("assembly: weld, polygonize, proximity, feasibility, labels (full minus the above together)",
+         max(full_best - pieces, 0.0)),
+    ]
 
 
 def scaling_case(n_edges: int, seed: int = 0):
@@ -163,6 +183,12 @@ def report(case: dict, rows: list[dict]) -> str:
             "random case).",
             "",
         ]
+    if "stages" in case:
+        lines += ["Where the full free space's time goes (each step timed alone, best of 7, same run):", "",
+                  "| step | best s | share of full |", "|---|---|---|"]
+        for name, t in case["stages"]:
+            lines.append(f"| {name} | {t:.4f} | {t / case['ours_best']:.2f} |")
+        lines.append("")
     else:
         lines += [f"peer: {case.get('note')}", ""]
     lines += ["Scaling with the obstacle edge count (fixed 12-vertex part, random 10-vertex stars):", "",
