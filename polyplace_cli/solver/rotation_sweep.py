@@ -64,8 +64,7 @@ class ContactSweep:
         den = self.Q[:, :, None, :].repeat(2, axis=2)
         self._den = np.concatenate([np.array([[0, 0, 1.0], [0, 0, 1.0]]), den.reshape(-1, 3)])
         self._scaleQ = np.abs(self.Q).sum(-1).max() if K else 1.0
-        self._P2 = np.ascontiguousarray(self.P.reshape(-1, 3))
-        self._Q2 = np.ascontiguousarray(self.Q.reshape(-1, 3))
+        self._set_columns(np.arange(K))
         self.slab_count = 0
         self.quartics = 0
         #: angles known to have no free interval (a chain of blocked intervals covers the segment there)
@@ -126,17 +125,25 @@ class ContactSweep:
         # which signs of D occur over the arcs, per pair
         need = np.ones((K, 2), dtype=bool)
         if arcs:
-            need[:] = False
+            # a pair that can block nowhere over the arcs has no event that matters, and leaves the
+            # evaluations out
+            may = self._may_block(p1, t1, arcs)
+            keep = may[p1]
+            i1, p1, t1 = i1[keep], p1[keep], t1[keep]
+            need &= may[:, None]
+            self._set_columns(np.flatnonzero(may))
             d_pairs, d_t = i1[i1 < K], t1[i1 < K]
+            sign_need = np.zeros((K, 2), dtype=bool)
             for a, b in arcs:
                 mid = 0.5 * (a + b)
                 sg = np.sign(cs_eval(self.D, mid))
-                need[:, 0] |= sg < 0
-                need[:, 1] |= sg > 0
+                sign_need[:, 0] |= sg < 0
+                sign_need[:, 1] |= sg > 0
                 inside = np.zeros(K, dtype=bool)
                 tt = a + np.mod(d_t - a, 2 * math.pi)
                 inside[d_pairs[tt <= b]] = True
-                need[inside] = True
+                sign_need[inside] = True
+            need &= sign_need
         quad, owners = [], []
         for sidx in (0, 1):
             sel = np.flatnonzero(need[:, sidx])
@@ -153,6 +160,47 @@ class ContactSweep:
         i2, t2 = trig2_roots(np.concatenate(quad), self.tol.angle)
         self.quartics += sum(len(x) for x in quad)
         return np.concatenate([p1, np.concatenate(owners)[i2]]), np.concatenate([t1, t2])
+
+    def _may_block(self, p1: np.ndarray, t1: np.ndarray, arcs) -> np.ndarray:
+        """Per pair: can it block anything over the arcs? (False only where it provably cannot.)
+
+        Between two consecutive zeros of D, σP_q − τ_q and σ(P_q + Q_q) − τ_q
+        (the pair's linear events ``p1``, ``t1``) the sign of each is fixed. A
+        constraint false at both ends of the contact segment (ξ = 0 and 1) is
+        false all along it (it is linear in ξ): then the pair blocks nothing
+        there. A pair blocks nowhere if in every such angle interval some
+        constraint is false at both ends.
+        """
+        K = self.K
+        may = np.zeros(K, dtype=bool)
+        ar = np.arange(K)
+        for lo, hi in arcs:
+            pp, tt = _unwrap_into_indexed(p1, t1, lo, hi)
+            pp = np.concatenate([pp, ar, ar])
+            tt = np.concatenate([tt, np.full(K, float(lo)), np.full(K, float(hi))])
+            o = np.lexsort((tt, pp))
+            pp, tt = pp[o], tt[o]
+            same = pp[1:] == pp[:-1]
+            mp, mt = pp[:-1][same], 0.5 * (tt[:-1] + tt[1:])[same]
+            cs1 = np.stack([np.cos(mt), np.sin(mt), np.ones_like(mt)], axis=-1)
+            Pv = np.einsum("nqc,nc->nq", self.P[mp], cs1)
+            Qv = np.einsum("nqc,nc->nq", self.Q[mp], cs1)
+            Dv = np.einsum("nc,nc->n", self.D[mp], cs1)
+            sg = np.sign(Dv)[:, None]
+            tau = self.tau[mp]
+            # a margin, so that rounding never makes a blocking pair look harmless
+            m = 1e-9 * (np.abs(self.P[mp]).sum(-1) + np.abs(self.Q[mp]).sum(-1) + tau)
+            off = ((sg * Pv - tau < -m) & (sg * (Pv + Qv) - tau < -m)).any(axis=1) & (sg[:, 0] != 0)
+            may[mp[~off]] = True
+        return may
+
+    def _set_columns(self, cols: np.ndarray) -> None:
+        """Evaluate only these pairs (the others block nothing where the sweep goes)."""
+        self._cols = np.asarray(cols, dtype=np.int64)
+        self._P2 = np.ascontiguousarray(self.P[cols].reshape(-1, 3))
+        self._Q2 = np.ascontiguousarray(self.Q[cols].reshape(-1, 3))
+        self._Dc = np.ascontiguousarray(self.D[cols])
+        self._tauc = np.ascontiguousarray(self.tau[cols])
 
     def relevant_events(self, pairs: np.ndarray, thetas: np.ndarray, lo: float, hi: float) -> np.ndarray:
         """The pair events in ``[lo, hi]`` that matter: those next to an angle range where their pair blocks.
@@ -199,13 +247,14 @@ class ContactSweep:
         """Blocked intervals at many angles: ``(blocking, lam, mu, lkey, ukey)``, each ``(T, K)``."""
         thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
         cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)])  # (3, T)
-        K = self.K
-        Pv = (self._P2 @ cs1).reshape(K, 4, -1).transpose(2, 0, 1)  # (T, K, 4)
-        Qv = (self._Q2 @ cs1).reshape(K, 4, -1).transpose(2, 0, 1)
-        Dv = (self.D @ cs1).T  # (T, K)
+        K = len(self._cols)
+        T = cs1.shape[1]
+        Pv = (self._P2 @ cs1).reshape(K, 4, T).transpose(2, 0, 1)  # (T, K, 4)
+        Qv = (self._Q2 @ cs1).reshape(K, 4, T).transpose(2, 0, 1)
+        Dv = (self._Dc @ cs1).T  # (T, K)
         sg = np.sign(Dv)
         a = sg[..., None] * Qv
-        b = self.tau[None] - sg[..., None] * Pv
+        b = self._tauc[None] - sg[..., None] * Pv
         small = np.abs(a) <= _A_ZERO * self._scaleQ
         impossible = (small & (b >= 0)).any(axis=2) | (sg == 0)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -216,7 +265,7 @@ class ContactSweep:
         qu = upp.argmin(axis=2)
         lmax = np.take_along_axis(low, qi[..., None], axis=2)[..., 0]
         umin = np.take_along_axis(upp, qu[..., None], axis=2)[..., 0]
-        ar = np.arange(self.K)[None, :]
+        ar = self._cols[None, :]
         sbit = (sg > 0).astype(int)
         lkey = np.where(lmax > 0, ar * 8 + qi * 2 + sbit, ZERO)
         ukey = np.where(umin < 1, ar * 8 + qu * 2 + sbit, ONE)
@@ -441,14 +490,14 @@ class ContactSweep:
             m = covered[mem_r]
             br, bp = mem_r[m], mem_p[m]
             if br.size:
-                bl, la, mu_, lk, uk, sure = self._evaluate_items(bp, ends[br])
+                bl, la, mu_, lk, uk, sure = self._evaluate_items(self._cols[bp], ends[br])
                 same = bl & sure & (lk == lkey[br, bp]) & (uk == ukey[br, bp]) & (mu_ - la > _END_MARGIN)
                 good[br[~same]] = False
                 m = covered[link_r]
                 if m.any():
                     lr, lo_p, hi_p = link_r[m], link_lo[m], link_hi[m]
-                    _, _, mu_lo, _, _, _ = self._evaluate_items(lo_p, ends[lr])
-                    _, la_hi, _, _, _, _ = self._evaluate_items(hi_p, ends[lr])
+                    _, _, mu_lo, _, _, _ = self._evaluate_items(self._cols[lo_p], ends[lr])
+                    _, la_hi, _, _, _, _ = self._evaluate_items(self._cols[hi_p], ends[lr])
                     good[lr[~(mu_lo - la_hi > _END_MARGIN)]] = False
             closed.append(good)
         return covered, closed[0], closed[1]
