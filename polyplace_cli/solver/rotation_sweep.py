@@ -202,17 +202,18 @@ class ContactSweep:
         self._Dc = np.ascontiguousarray(self.D[cols])
         self._tauc = np.ascontiguousarray(self.tau[cols])
 
-    def relevant_events(self, pairs: np.ndarray, thetas: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    def relevant_events(self, pairs: np.ndarray, thetas: np.ndarray, lo: float, hi: float, with_pairs: bool = False):
         """The pair events in ``[lo, hi]`` that matter: those next to an angle range where their pair blocks.
 
         A pair's blocking status changes only at its own events, so one test
         between each two consecutive events of a pair says where it blocks;
         events of a pair amid angles where it blocks nothing change nothing.
+        With ``with_pairs``, returns ``(pairs, thetas)``.
         """
         th = _unwrap_into_indexed(pairs, thetas, lo, hi)
         pairs, thetas = th
         if thetas.size == 0:
-            return thetas
+            return (pairs, thetas) if with_pairs else thetas
         order = np.lexsort((thetas, pairs))
         pairs, thetas = pairs[order], thetas[order]
         first = np.ones(len(pairs), dtype=bool)
@@ -223,7 +224,8 @@ class ContactSweep:
         next_t = np.where(last, hi, np.roll(thetas, -1))
         before = self._pair_blocks(pairs, 0.5 * (prev_t + thetas))
         after = self._pair_blocks(pairs, 0.5 * (thetas + next_t))
-        return thetas[before | after]
+        keep = before | after
+        return (pairs[keep], thetas[keep]) if with_pairs else thetas[keep]
 
     def _pair_blocks(self, pairs: np.ndarray, thetas: np.ndarray) -> np.ndarray:
         """Does pair ``pairs[i]`` block some ξ at ``thetas[i]``? (vectorized over i)"""
@@ -419,25 +421,18 @@ class ContactSweep:
         sure &= np.abs(Dv) > 1e-13 * np.abs(self.D[pairs]).sum(axis=1)
         return ~impossible & (lam < mu), lam, mu, lkey, ukey, sure
 
-    def _chain_cover(self, ev, A: np.ndarray, B: np.ndarray):
-        """Slabs whose segment is blocked all through: ``(covered, closed_a, closed_b)`` per slab.
+    def _find_chains(self, ev):
+        """At each evaluated angle, a chain of strictly overlapping blocked intervals from ξ = 0 to 1.
 
-        At the slab's middle the blocked intervals are followed from ξ = 1 down
-        to ξ = 0 (each step the interval reaching farthest up from below the
-        current one's λ): a chain of intervals overlapping strictly. The chain's
-        pairs keep their bound curves over the slab (their events are cuts), so
-        the chain covers the whole open slab when no two consecutive links'
-        curves meet within it (nor within the angle tolerance of its ends):
-        there is no free interval anywhere in the slab, whatever the other
-        pairs do, and refining it would only make empty leaves. ``closed_a``,
-        ``closed_b``: the chain still covers at the slab's end itself (nothing
-        free there either).
+        Returns ``None`` or ``(ok, mem_r, mem_p, link_r, link_lo, link_hi, R)``:
+        ``ok`` per row (a chain exists); the members ``(row, column)``; the
+        links ``(row, lower column, upper column)`` and the roots of the
+        crossing of their two curves (NaN-padded to 4 per link).
         """
         blocking, lam, mu, lkey, ukey = ev
         T, K = blocking.shape
-        none = np.zeros(T, dtype=bool)
         if K == 0 or T == 0:
-            return none, none, none
+            return None
         L = np.where(blocking, lam, np.inf)
         order = np.argsort(L, axis=1, kind="stable")
         Ls = np.take_along_axis(L, order, axis=1)
@@ -448,7 +443,7 @@ class ContactSweep:
         ok = (cm[:, -1] >= 1.0) & (Ls[:, 0] <= 0.0)
         rows = np.flatnonzero(ok)
         if rows.size == 0:
-            return none, none, none
+            return None
         # the top of the chain: the first interval (in λ order) reaching ξ = 1
         z = np.argmax(cm[rows] >= 1.0, axis=1)
         mem_r, mem_p = [rows], [order[rows, z]]
@@ -471,36 +466,170 @@ class ContactSweep:
         mem_r, mem_p = np.concatenate(mem_r), np.concatenate(mem_p)
         if link_r:
             link_r, link_lo, link_hi = np.concatenate(link_r), np.concatenate(link_lo), np.concatenate(link_hi)
+            R = self._crossing_roots(self._codes_of(ukey[link_r, link_lo], lkey[link_r, link_hi]))
         else:
             link_r = link_lo = link_hi = np.zeros(0, dtype=int)
+            R = np.zeros((0, 4))
+        return ok, mem_r, mem_p, link_r, link_lo, link_hi, R
+
+    def _cover_runs(self, A: np.ndarray, B: np.ndarray, no_skip: np.ndarray, own_cut: np.ndarray,
+                    own_pair: np.ndarray, exclude: np.ndarray, stride: int = 8):
+        """Runs of consecutive slabs (between consecutive cuts) blocked all through by one chain.
+
+        A chain found at one slab's middle (see :meth:`_chain_cover`) keeps its
+        pairs' bound curves until a cut that is an event of one of its pairs
+        (``own_cut``, ``own_pair``: the cut index of each such event), and its
+        links hold until two linked curves meet: it covers every slab in
+        between, and every cut strictly inside that run, with no evaluation
+        there. Chains are sought at every ``stride``-th slab not covered yet,
+        then at closer ones, until each slab is covered or evaluated.
+
+        ``no_skip`` slabs are never covered; ``exclude`` ones are not evaluated either.
+        Returns ``(covered, inner_cut, rows, ev)``: ``inner_cut[i]`` — cut i
+        (the start of slab i) lies inside a run; ``rows`` the slabs evaluated
+        and not covered, ``ev`` their evaluations (as :meth:`evaluate`).
+        """
+        N = A.size
+        atol = self.tol.angle
+        covered = np.zeros(N, dtype=bool)
+        inner = np.zeros(N + 1, dtype=np.int64)
+        seen = np.zeros(N, dtype=bool)
+        okey = np.unique(own_pair.astype(np.int64) * (N + 1) + own_cut)
+        ns = np.flatnonzero(no_skip)
+        lo, hi = float(A[0]), float(B[-1])
+        out_rows, out_ev = [], []
+        todo = np.flatnonzero(~exclude)
+        while todo.size:
+            S = todo[::stride] if stride > 1 else todo
+            stride = max(1, stride // 4)
+            seen[S] = True
+            ev = self.evaluate(0.5 * (A[S] + B[S]))
+            found = self._find_chains(ev)
+            ok = np.zeros(S.size, dtype=bool)
+            if found is not None:
+                ok, mem_r, mem_p, link_r, link_lo, link_hi, R = found
+                ok &= ~no_skip[S]
+                j = S  # the slab of each row
+                f_end = np.full(S.size, N, dtype=np.int64)
+                b_start = np.zeros(S.size, dtype=np.int64)
+                # the chain's pairs: their next event after the slab, their last one at or before it
+                pair = self._cols[mem_p].astype(np.int64)
+                jm = j[mem_r]
+                if okey.size:
+                    i = np.searchsorted(okey, pair * (N + 1) + jm + 1)
+                    i_ok = i < okey.size
+                    hit = np.zeros(i.size, dtype=bool)
+                    hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
+                    np.minimum.at(f_end, mem_r[hit], okey[i[hit]] % (N + 1))
+                    i = np.searchsorted(okey, pair * (N + 1) + jm, side="right") - 1
+                    i_ok = i >= 0
+                    hit = np.zeros(i.size, dtype=bool)
+                    hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
+                    np.maximum.at(b_start, mem_r[hit], okey[i[hit]] % (N + 1))
+                # slabs that are never covered end the runs
+                if ns.size:
+                    i = np.searchsorted(ns, j, side="right")
+                    has = i < ns.size
+                    f_end[has] = np.minimum(f_end[has], ns[i[has]])
+                    i = np.searchsorted(ns, j, side="left") - 1
+                    has = i >= 0
+                    b_start[has] = np.maximum(b_start[has], ns[i[has]] + 1)
+                # the links' curves meeting: a meeting within the tolerance of a slab breaks that slab
+                if link_r.size:
+                    a0 = lo - 2 * atol
+                    t = a0 + np.mod(R - a0, 2 * math.pi)
+                    lr = np.broadcast_to(link_r[:, None], t.shape)
+                    real = np.isfinite(t) & (t <= hi + 2 * atol)
+                    t, lr = t[real], lr[real]
+                    k_from = np.searchsorted(B, t - atol, side="left")
+                    k_to = np.searchsorted(A, t + atol, side="right") - 1
+                    jr = j[lr]
+                    after = k_from > jr
+                    before = k_to < jr
+                    np.minimum.at(f_end, lr[after], k_from[after])
+                    np.maximum.at(b_start, lr[before], k_to[before] + 1)
+                    ok[lr[~after & ~before]] = False
+                ok &= (b_start <= j) & (j < f_end)
+                rows = np.flatnonzero(ok)
+                if rows.size:
+                    cnt = np.zeros(N + 1, dtype=np.int64)
+                    np.add.at(cnt, b_start[rows], 1)
+                    np.add.at(cnt, f_end[rows], -1)
+                    covered |= np.cumsum(cnt)[:N] > 0
+                    np.add.at(inner, b_start[rows] + 1, 1)
+                    np.add.at(inner, f_end[rows], -1)
+                    # the run's two ends: covered there too when the chain still holds at them
+                    chain = (mem_r, mem_p, link_r, link_lo, link_hi, ev[3], ev[4])
+                    for ends in (A[b_start], B[f_end - 1]):
+                        holds = self._chain_holds(ok, chain, ends)
+                        self.empty_at.update(ends[holds].tolist())
+            bad = ~ok
+            if bad.any():
+                out_rows.append(S[bad])
+                out_ev.append(tuple(x[bad] for x in ev))
+            todo = todo[~covered[todo] & ~seen[todo]]
+        inner_cut = np.cumsum(inner) > 0
+        if out_rows:
+            rows = np.concatenate(out_rows)
+            ev = tuple(np.concatenate([e[k] for e in out_ev]) for k in range(5))
+            # a slab evaluated without a chain of its own may lie in a run found later
+            o = np.argsort(rows, kind="stable")
+            o = o[~covered[rows[o]]]
+            rows, ev = rows[o], tuple(x[o] for x in ev)
+        else:
+            rows, ev = np.zeros(0, dtype=np.int64), None
+        return covered, inner_cut, rows, ev
+
+    def _chain_cover(self, ev, A: np.ndarray, B: np.ndarray):
+        """Slabs whose segment is blocked all through: ``(covered, closed_a, closed_b)`` per slab.
+
+        At the slab's middle the blocked intervals are followed from ξ = 1 down
+        to ξ = 0 (each step the interval reaching farthest up from below the
+        current one's λ): a chain of intervals overlapping strictly. The chain's
+        pairs keep their bound curves over the slab (their events are cuts), so
+        the chain covers the whole open slab when no two consecutive links'
+        curves meet within it (nor within the angle tolerance of its ends):
+        there is no free interval anywhere in the slab, whatever the other
+        pairs do, and refining it would only make empty leaves. ``closed_a``,
+        ``closed_b``: the chain still covers at the slab's end itself (nothing
+        free there either).
+        """
+        T = ev[0].shape[0]
+        none = np.zeros(T, dtype=bool)
+        found = self._find_chains(ev)
+        if found is None:
+            return none, none, none
+        ok, mem_r, mem_p, link_r, link_lo, link_hi, R = found
+        lkey, ukey = ev[3], ev[4]
         # the links' curves must not meet within the slab or the tolerance of its ends
         atol = self.tol.angle
         if link_r.size:
-            k_lo, k_hi = ukey[link_r, link_lo], lkey[link_r, link_hi]
-            R = self._crossing_roots(self._codes_of(k_lo, k_hi))
             a0 = (A[link_r] - atol)[:, None]
             t = a0 + np.mod(R - a0, 2 * math.pi)
             meet = (np.isfinite(t) & (t <= (B[link_r] + atol)[:, None])).any(axis=1)
             ok[link_r[meet]] = False
         covered = ok
-        closed = []
-        for ends in (A, B):
-            # the same chain at the slab's end: its pairs still block with the same curves, the links overlap
-            good = covered.copy()
-            m = covered[mem_r]
-            br, bp = mem_r[m], mem_p[m]
-            if br.size:
-                bl, la, mu_, lk, uk, sure = self._evaluate_items(self._cols[bp], ends[br])
-                same = bl & sure & (lk == lkey[br, bp]) & (uk == ukey[br, bp]) & (mu_ - la > _END_MARGIN)
-                good[br[~same]] = False
-                m = covered[link_r]
-                if m.any():
-                    lr, lo_p, hi_p = link_r[m], link_lo[m], link_hi[m]
-                    _, _, mu_lo, _, _, _ = self._evaluate_items(self._cols[lo_p], ends[lr])
-                    _, la_hi, _, _, _, _ = self._evaluate_items(self._cols[hi_p], ends[lr])
-                    good[lr[~(mu_lo - la_hi > _END_MARGIN)]] = False
-            closed.append(good)
-        return covered, closed[0], closed[1]
+        chain = (mem_r, mem_p, link_r, link_lo, link_hi, lkey, ukey)
+        return covered, self._chain_holds(covered, chain, A), self._chain_holds(covered, chain, B)
+
+    def _chain_holds(self, rows: np.ndarray, chain, angles: np.ndarray) -> np.ndarray:
+        """Per row (where ``rows``): does the row's chain still cover at ``angles[row]``? Its pairs
+        still block with the same curves, consecutive members still overlap (by a margin)."""
+        mem_r, mem_p, link_r, link_lo, link_hi, lkey, ukey = chain
+        good = rows.copy()
+        m = rows[mem_r]
+        br, bp = mem_r[m], mem_p[m]
+        if br.size:
+            bl, la, mu_, lk, uk, sure = self._evaluate_items(self._cols[bp], angles[br])
+            same = bl & sure & (lk == lkey[br, bp]) & (uk == ukey[br, bp]) & (mu_ - la > _END_MARGIN)
+            good[br[~same]] = False
+            m = rows[link_r]
+            if m.any():
+                lr, lo_p, hi_p = link_r[m], link_lo[m], link_hi[m]
+                _, _, mu_lo, _, _, _ = self._evaluate_items(self._cols[lo_p], angles[lr])
+                _, la_hi, _, _, _, _ = self._evaluate_items(self._cols[hi_p], angles[lr])
+                good[lr[~(mu_lo - la_hi > _END_MARGIN)]] = False
+        return good
 
     def _split_angles(self, A: np.ndarray, B: np.ndarray, evaluated=None):
         """For slabs ``(A[i], B[i])``: ``(slab, theta)`` of every meeting of two bound curves that are
@@ -557,6 +686,41 @@ class ContactSweep:
         r2, t = self._roots_inside(rows, k1[rows, cols], k2[rows, cols], A, B)
         return rows[r2], t, ev
 
+    def _refine(self, A, B, no_skip, ev, leaves):
+        """Split slabs at the meetings of neighbouring bound curves; slabs with none become leaves.
+
+        Returns the sub-slabs ``(A, B, no_skip)`` to examine next.
+        """
+        atol = self.tol.angle
+        slab, th, ev = self._split_angles(A, B, evaluated=ev)
+        has = np.zeros(A.size, dtype=bool)
+        has[slab] = True
+        if (~has).any():
+            # a slab without meetings is a leaf: its middle was just evaluated
+            sub = tuple(x[~has] for x in ev)
+            a0, b0 = A[~has], B[~has]
+            leaves.extend(zip(a0.tolist(), b0.tolist(), self.free_intervals(0.5 * (a0 + b0), evaluated=sub)))
+        if not has.any():
+            return A[:0], B[:0], no_skip[:0]
+        # split each slab with meetings at all of them
+        pts_slab = np.concatenate([slab, np.flatnonzero(has), np.flatnonzero(has)])
+        pts_t = np.concatenate([th, A[has], B[has]])
+        o = np.lexsort((pts_t, pts_slab))
+        pts_slab, pts_t = pts_slab[o], pts_t[o]
+        same = pts_slab[1:] == pts_slab[:-1]
+        gap = np.diff(pts_t)
+        # consecutive cut points of one slab make a sub-slab (merged where closer than atol)
+        keep = np.ones(pts_t.size, dtype=bool)
+        keep[1:] = ~same | (gap > atol)
+        # a slab's end must survive the merge
+        is_end = np.zeros(pts_t.size, dtype=bool)
+        is_end[:-1] = ~same
+        is_end[-1] = True
+        keep |= is_end
+        pts_slab, pts_t = pts_slab[keep], pts_t[keep]
+        same = pts_slab[1:] == pts_slab[:-1]
+        return pts_t[:-1][same], pts_t[1:][same], no_skip[pts_slab[:-1][same]]
+
     def sweep(self, lo: float, hi: float, events: tuple[np.ndarray, np.ndarray]):
         """Leaf slabs over ``[lo, hi]``: list of ``(a, b, intervals)`` in θ order.
 
@@ -567,7 +731,7 @@ class ContactSweep:
         (its ends) are added to ``self.empty_at``: nothing is free there.
         """
         atol = self.tol.angle
-        ev = self.relevant_events(events[0], events[1], lo, hi)
+        ev_pairs, ev = self.relevant_events(events[0], events[1], lo, hi, with_pairs=True)
         raw = np.unique(np.concatenate([[lo, hi], ev]))
         cuts = np.unique(np.concatenate([[lo, hi], ev[(ev > lo + atol) & (ev < hi - atol)]]))
         cuts = _merge_sorted(cuts, atol)
@@ -579,6 +743,23 @@ class ContactSweep:
         no_skip = np.zeros(A.size, dtype=bool)
         no_skip[np.clip(pos, 0, max(A.size - 1, 0))[(pos >= 0) & (pos < A.size)]] = True
         leaves: list[tuple[float, float, list]] = []
+        if A.size:
+            # the first level: runs of slabs covered by one chain, found without evaluating each slab
+            wide = B - A > 4 * atol
+            at = np.searchsorted(cuts, ev)
+            own = (at < cuts.size)
+            own[own] = cuts[at[own]] == ev[own]
+            covered, inner_cut, rows, ev0 = self._cover_runs(A, B, no_skip | ~wide, at[own], ev_pairs[own],
+                                                             exclude=~wide)
+            if (~wide).any():
+                a0, b0 = A[~wide], B[~wide]
+                leaves.extend(zip(a0.tolist(), b0.tolist(), self.free_intervals(0.5 * (a0 + b0))))
+            if covered.any():
+                leaves.extend((a, b, []) for a, b in zip(A[covered].tolist(), B[covered].tolist()))
+                self.empty_at.update(cuts[:-1][inner_cut[:-1]].tolist())
+            A, B, no_skip = A[rows], B[rows], no_skip[rows]
+            if A.size:
+                A, B, no_skip = self._refine(A, B, no_skip, ev0, leaves)
         while A.size:
             wide = B - A > 4 * atol
             if (~wide).any():
@@ -599,38 +780,18 @@ class ContactSweep:
                 ev = tuple(x[keep] for x in ev)
                 if A.size == 0:
                     break
-            slab, th, ev = self._split_angles(A, B, evaluated=ev)
-            has = np.zeros(A.size, dtype=bool)
-            has[slab] = True
-            if (~has).any():
-                # a slab without meetings is a leaf: its middle was just evaluated
-                sub = tuple(x[~has] for x in ev)
-                a0, b0 = A[~has], B[~has]
-                leaves.extend(zip(a0.tolist(), b0.tolist(), self.free_intervals(0.5 * (a0 + b0), evaluated=sub)))
-            if not has.any():
-                break
-            # split each slab with meetings at all of them
-            pts_slab = np.concatenate([slab, np.flatnonzero(has), np.flatnonzero(has)])
-            pts_t = np.concatenate([th, A[has], B[has]])
-            o = np.lexsort((pts_t, pts_slab))
-            pts_slab, pts_t = pts_slab[o], pts_t[o]
-            same = pts_slab[1:] == pts_slab[:-1]
-            gap = np.diff(pts_t)
-            # consecutive cut points of one slab make a sub-slab (merged where closer than atol)
-            keep = np.ones(pts_t.size, dtype=bool)
-            keep[1:] = ~same | (gap > atol)
-            # a slab's end must survive the merge
-            is_end = np.zeros(pts_t.size, dtype=bool)
-            is_end[:-1] = ~same
-            is_end[-1] = True
-            keep |= is_end
-            pts_slab, pts_t = pts_slab[keep], pts_t[keep]
-            same = pts_slab[1:] == pts_slab[:-1]
-            A, B = pts_t[:-1][same], pts_t[1:][same]
-            no_skip = no_skip[pts_slab[:-1][same]]
+            A, B, no_skip = self._refine(A, B, no_skip, ev, leaves)
         leaves.sort(key=lambda leaf: leaf[0])
-        self.slab_count += len(leaves)
-        return leaves
+        # empty leaves meeting where nothing is free are one leaf: no face ends, starts or exists there
+        merged: list[tuple[float, float, list]] = []
+        empty_at = self.empty_at
+        for leaf in leaves:
+            if merged and not leaf[2] and not merged[-1][2] and merged[-1][1] == leaf[0] and leaf[0] in empty_at:
+                merged[-1] = (merged[-1][0], leaf[1], [])
+            else:
+                merged.append(leaf)
+        self.slab_count += len(merged)
+        return merged
 
 
 def _unwrap_into(th: np.ndarray, lo: float, hi: float) -> np.ndarray:
