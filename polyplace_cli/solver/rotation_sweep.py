@@ -33,7 +33,7 @@ import numpy as np
 from ..geometry import Tolerance
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_types import Curve, CurveKind, Face
-from .trig import cs_cross, cs_eval, cs_roots, trig2_roots
+from .trig import ROOT_RESIDUAL, cs_cross, cs_eval, cs_roots, trig2_roots
 
 __all__ = ["ContactSweep", "ZERO", "ONE"]
 
@@ -382,9 +382,40 @@ class ContactSweep:
         k2 = np.asarray(k2, dtype=np.int64)
         return (np.minimum(k1, k2) + 2) * (8 * self.K + 8) + (np.maximum(k1, k2) + 2)
 
+    def _clear_radius(self, k1, k2, theta) -> np.ndarray:
+        """For each (curve key, curve key, angle): a radius about the angle within which the crossing of
+        the two curves has no root that :func:`trig2_roots` could report (negative: none known).
+
+        The crossing ``f`` is a trig2 form with ``|f'| <= hypot(k1, k2) + 2 hypot(k3, k4)``;
+        every root reported has ``|f| <= ROOT_RESIDUAL · Σ|k|``, so none lies
+        within ``(|f(θ)| − 10 · ROOT_RESIDUAL · Σ|k|) / max|f'|`` of θ. Where it
+        reaches past a slab, the quartic need not be solved.
+        """
+        n1, d1 = self.curve_forms(k1)
+        n2, d2 = self.curve_forms(k2)
+        f = cs_cross(n1, d1, n2, d2)
+        scale = np.abs(f).sum(axis=1)
+        c, s_ = np.cos(theta), np.sin(theta)
+        v = np.abs(f[:, 0] + f[:, 1] * c + f[:, 2] * s_ + f[:, 3] * (c * c - s_ * s_) + f[:, 4] * (2 * s_ * c))
+        slope = np.hypot(f[:, 1], f[:, 2]) + 2 * np.hypot(f[:, 3], f[:, 4])
+        room = v - 10 * ROOT_RESIDUAL * scale
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(slope > 0, room / slope, np.where(room > 0, np.inf, -1.0))
+        return np.where(np.isfinite(r) | (r > 0), r, -1.0)
+
     def _roots_inside(self, rows, k1, k2, A, B):
         """For each (slab row, curve key, curve key): does the crossing of the two curves fall strictly
         inside the slab? Returns ``(row, theta)`` of the crossings inside."""
+        # where the two curves stay apart over the whole slab there is nothing to solve
+        a_, b_ = A[rows], B[rows]
+        far = self._clear_radius(k1, k2, 0.5 * (a_ + b_)) > 0.5 * (b_ - a_) + 2 * self.tol.angle
+        if far.any():
+            sel = np.flatnonzero(~far)
+            r2, t = self._roots_inside_solved(rows[sel], k1[sel], k2[sel], A, B)
+            return sel[r2], t
+        return self._roots_inside_solved(rows, k1, k2, A, B)
+
+    def _roots_inside_solved(self, rows, k1, k2, A, B):
         R = self._crossing_roots(self._codes_of(k1, k2))  # (n, 4)
         a, b = A[rows][:, None], B[rows][:, None]
         t = a + np.mod(R - a, 2 * math.pi)
@@ -424,10 +455,10 @@ class ContactSweep:
     def _find_chains(self, ev):
         """At each evaluated angle, a chain of strictly overlapping blocked intervals from ξ = 0 to 1.
 
-        Returns ``None`` or ``(ok, mem_r, mem_p, link_r, link_lo, link_hi, R)``:
+        Returns ``None`` or ``(ok, mem_r, mem_p, link_r, link_lo, link_hi, link_keys)``:
         ``ok`` per row (a chain exists); the members ``(row, column)``; the
-        links ``(row, lower column, upper column)`` and the roots of the
-        crossing of their two curves (NaN-padded to 4 per link).
+        links ``(row, lower column, upper column)`` and the keys of their two
+        curves.
         """
         blocking, lam, mu, lkey, ukey = ev
         T, K = blocking.shape
@@ -466,11 +497,10 @@ class ContactSweep:
         mem_r, mem_p = np.concatenate(mem_r), np.concatenate(mem_p)
         if link_r:
             link_r, link_lo, link_hi = np.concatenate(link_r), np.concatenate(link_lo), np.concatenate(link_hi)
-            R = self._crossing_roots(self._codes_of(ukey[link_r, link_lo], lkey[link_r, link_hi]))
         else:
             link_r = link_lo = link_hi = np.zeros(0, dtype=int)
-            R = np.zeros((0, 4))
-        return ok, mem_r, mem_p, link_r, link_lo, link_hi, R
+        # the two curves of each link: the lower interval's μ, the upper one's λ
+        return ok, mem_r, mem_p, link_r, link_lo, link_hi, (ukey[link_r, link_lo], lkey[link_r, link_hi])
 
     def _cover_runs(self, A: np.ndarray, B: np.ndarray, no_skip: np.ndarray, own_cut: np.ndarray,
                     own_pair: np.ndarray, exclude: np.ndarray, stride: int = 8):
@@ -507,7 +537,7 @@ class ContactSweep:
             found = self._find_chains(ev)
             ok = np.zeros(S.size, dtype=bool)
             if found is not None:
-                ok, mem_r, mem_p, link_r, link_lo, link_hi, R = found
+                ok, mem_r, mem_p, link_r, link_lo, link_hi, link_keys = found
                 ok &= ~no_skip[S]
                 j = S  # the slab of each row
                 f_end = np.full(S.size, N, dtype=np.int64)
@@ -535,6 +565,15 @@ class ContactSweep:
                     has = i >= 0
                     b_start[has] = np.maximum(b_start[has], ns[i[has]] + 1)
                 # the links' curves meeting: a meeting within the tolerance of a slab breaks that slab
+                all_link_r = link_r
+                if link_r.size:
+                    # links whose curves stay apart over the whole run need no roots
+                    mid = 0.5 * (A[j] + B[j])
+                    reach = np.maximum(mid - A[b_start], B[f_end - 1] - mid)[link_r] + 4 * atol
+                    near = self._clear_radius(*link_keys, mid[link_r]) <= reach
+                    near &= ok[link_r]
+                    link_r = link_r[near]
+                    R = self._crossing_roots(self._codes_of(link_keys[0][near], link_keys[1][near]))
                 if link_r.size:
                     a0 = lo - 2 * atol
                     t = a0 + np.mod(R - a0, 2 * math.pi)
@@ -559,10 +598,10 @@ class ContactSweep:
                     np.add.at(inner, b_start[rows] + 1, 1)
                     np.add.at(inner, f_end[rows], -1)
                     # the run's two ends: covered there too when the chain still holds at them
-                    chain = (mem_r, mem_p, link_r, link_lo, link_hi, ev[3], ev[4])
-                    for ends in (A[b_start], B[f_end - 1]):
-                        holds = self._chain_holds(ok, chain, ends)
-                        self.empty_at.update(ends[holds].tolist())
+                    chain = (mem_r, mem_p, all_link_r, link_lo, link_hi, ev[3], ev[4])
+                    ends = [A[b_start], B[f_end - 1]]
+                    for e, holds in zip(ends, self._chain_holds(ok, chain, ends)):
+                        self.empty_at.update(e[holds].tolist())
             bad = ~ok
             if bad.any():
                 out_rows.append(S[bad])
@@ -599,36 +638,51 @@ class ContactSweep:
         found = self._find_chains(ev)
         if found is None:
             return none, none, none
-        ok, mem_r, mem_p, link_r, link_lo, link_hi, R = found
+        ok, mem_r, mem_p, link_r, link_lo, link_hi, link_keys = found
         lkey, ukey = ev[3], ev[4]
         # the links' curves must not meet within the slab or the tolerance of its ends
         atol = self.tol.angle
         if link_r.size:
-            a0 = (A[link_r] - atol)[:, None]
+            a_, b_ = A[link_r], B[link_r]
+            near = self._clear_radius(*link_keys, 0.5 * (a_ + b_)) <= 0.5 * (b_ - a_) + 4 * atol
+            lr = link_r[near]
+            R = self._crossing_roots(self._codes_of(link_keys[0][near], link_keys[1][near]))
+            a0 = (A[lr] - atol)[:, None]
             t = a0 + np.mod(R - a0, 2 * math.pi)
-            meet = (np.isfinite(t) & (t <= (B[link_r] + atol)[:, None])).any(axis=1)
-            ok[link_r[meet]] = False
+            meet = (np.isfinite(t) & (t <= (B[lr] + atol)[:, None])).any(axis=1)
+            ok[lr[meet]] = False
         covered = ok
         chain = (mem_r, mem_p, link_r, link_lo, link_hi, lkey, ukey)
-        return covered, self._chain_holds(covered, chain, A), self._chain_holds(covered, chain, B)
+        closed_a, closed_b = self._chain_holds(covered, chain, [A, B])
+        return covered, closed_a, closed_b
 
-    def _chain_holds(self, rows: np.ndarray, chain, angles: np.ndarray) -> np.ndarray:
-        """Per row (where ``rows``): does the row's chain still cover at ``angles[row]``? Its pairs
-        still block with the same curves, consecutive members still overlap (by a margin)."""
+    def _chain_holds(self, rows: np.ndarray, chain, angles: list[np.ndarray]) -> list[np.ndarray]:
+        """Per row (where ``rows``) and per array of ``angles``: does the row's chain still cover at
+        ``angles[i][row]``? Its pairs still block with the same curves, consecutive members still
+        overlap (by a margin). One evaluation for all."""
         mem_r, mem_p, link_r, link_lo, link_hi, lkey, ukey = chain
-        good = rows.copy()
+        n = len(angles)
+        good = [rows.copy() for _ in angles]
         m = rows[mem_r]
         br, bp = mem_r[m], mem_p[m]
-        if br.size:
-            bl, la, mu_, lk, uk, sure = self._evaluate_items(self._cols[bp], angles[br])
-            same = bl & sure & (lk == lkey[br, bp]) & (uk == ukey[br, bp]) & (mu_ - la > _END_MARGIN)
-            good[br[~same]] = False
-            m = rows[link_r]
-            if m.any():
-                lr, lo_p, hi_p = link_r[m], link_lo[m], link_hi[m]
-                _, _, mu_lo, _, _, _ = self._evaluate_items(self._cols[lo_p], angles[lr])
-                _, la_hi, _, _, _, _ = self._evaluate_items(self._cols[hi_p], angles[lr])
-                good[lr[~(mu_lo - la_hi > _END_MARGIN)]] = False
+        if br.size == 0:
+            return good
+        m = rows[link_r]
+        lr, lo_p, hi_p = link_r[m], link_lo[m], link_hi[m]
+        nm, nl = br.size, lr.size
+        pairs = np.concatenate([bp, lo_p, hi_p])
+        rws = np.concatenate([br, lr, lr])
+        bl, la, mu_, lk, uk, sure = self._evaluate_items(np.tile(self._cols[pairs], n),
+                                                         np.concatenate([ang[rws] for ang in angles]))
+        w = pairs.size
+        for i in range(n):
+            o = i * w
+            same = (bl & sure)[o:o + nm] & (lk[o:o + nm] == lkey[br, bp]) & (uk[o:o + nm] == ukey[br, bp])
+            same &= mu_[o:o + nm] - la[o:o + nm] > _END_MARGIN
+            good[i][br[~same]] = False
+            if nl:
+                apart = mu_[o + nm:o + nm + nl] - la[o + nm + nl:o + w] > _END_MARGIN
+                good[i][lr[~apart]] = False
         return good
 
     def _split_angles(self, A: np.ndarray, B: np.ndarray, evaluated=None):
