@@ -127,7 +127,7 @@ class ContactSweep:
         if arcs:
             # a pair that can block nowhere over the arcs has no event that matters, and leaves the
             # evaluations out
-            may = self._may_block(p1, t1, arcs)
+            may, spans = self._may_block(p1, t1, arcs)
             keep = may[p1]
             i1, p1, t1 = i1[keep], p1[keep], t1[keep]
             need &= may[:, None]
@@ -157,9 +157,35 @@ class ContactSweep:
                     owners.append(sel)
         if not quad:
             return p1, t1
-        i2, t2 = trig2_roots(np.concatenate(quad), self.tol.angle)
-        self.quartics += sum(len(x) for x in quad)
-        return np.concatenate([p1, np.concatenate(owners)[i2]]), np.concatenate([t1, t2])
+        quad, owners = np.concatenate(quad), np.concatenate(owners)
+        if arcs:
+            # a crossing matters only where its pair may block (elsewhere its events are not relevant):
+            # a form that provably has no root within any of those spans is not solved
+            quad, owners = self._forms_near(quad, owners, spans)
+        i2, t2 = trig2_roots(quad, self.tol.angle)
+        self.quartics += len(quad)
+        return np.concatenate([p1, owners[i2]]), np.concatenate([t1, t2])
+
+    def _forms_near(self, forms: np.ndarray, owners: np.ndarray, spans):
+        """The trig2 forms (of pairs ``owners``) that may have a root in one of their pair's ``spans``
+        ``(pair, a, b)``, by the slope bound of :meth:`_clear_radius`."""
+        sp, sa, sb = spans
+        o = np.argsort(owners, kind="stable")
+        forms, owners = forms[o], owners[o]
+        first = np.searchsorted(owners, sp, side="left")
+        count = np.searchsorted(owners, sp, side="right") - first
+        item_f = np.repeat(first, count) + (np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count))
+        item_s = np.repeat(np.arange(sp.size), count)
+        f = forms[item_f]
+        mid, half = 0.5 * (sa + sb)[item_s], 0.5 * (sb - sa)[item_s]
+        c, s_ = np.cos(mid), np.sin(mid)
+        v = np.abs(f[:, 0] + f[:, 1] * c + f[:, 2] * s_ + f[:, 3] * (c * c - s_ * s_) + f[:, 4] * (2 * s_ * c))
+        slope = np.hypot(f[:, 1], f[:, 2]) + 2 * np.hypot(f[:, 3], f[:, 4])
+        room = v - 10 * ROOT_RESIDUAL * np.abs(f).sum(axis=1)
+        apart = room > slope * (half + 4 * self.tol.angle)
+        need = np.zeros(len(forms), dtype=bool)
+        need[item_f[~apart]] = True
+        return forms[need], owners[need]
 
     def _may_block(self, p1: np.ndarray, t1: np.ndarray, arcs) -> np.ndarray:
         """Per pair: can it block anything over the arcs? (False only where it provably cannot.)
@@ -169,11 +195,13 @@ class ContactSweep:
         constraint false at both ends of the contact segment (ξ = 0 and 1) is
         false all along it (it is linear in ξ): then the pair blocks nothing
         there. A pair blocks nowhere if in every such angle interval some
-        constraint is false at both ends.
+        constraint is false at both ends. Returns ``(may, spans)``: ``spans``
+        the ``(pair, a, b)`` angle intervals where a pair may block.
         """
         K = self.K
         may = np.zeros(K, dtype=bool)
         ar = np.arange(K)
+        spans_p, spans_a, spans_b = [], [], []
         for lo, hi in arcs:
             pp, tt = _unwrap_into_indexed(p1, t1, lo, hi)
             pp = np.concatenate([pp, ar, ar])
@@ -192,7 +220,11 @@ class ContactSweep:
             m = 1e-9 * (np.abs(self.P[mp]).sum(-1) + np.abs(self.Q[mp]).sum(-1) + tau)
             off = ((sg * Pv - tau < -m) & (sg * (Pv + Qv) - tau < -m)).any(axis=1) & (sg[:, 0] != 0)
             may[mp[~off]] = True
-        return may
+            spans_p.append(mp[~off])
+            spans_a.append(tt[:-1][same][~off])
+            spans_b.append(tt[1:][same][~off])
+        spans = tuple(np.concatenate(x) if x else np.zeros(0) for x in (spans_p, spans_a, spans_b))
+        return may, (spans[0].astype(np.int64), spans[1], spans[2])
 
     def _set_columns(self, cols: np.ndarray) -> None:
         """Evaluate only these pairs (the others block nothing where the sweep goes)."""
