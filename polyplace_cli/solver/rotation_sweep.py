@@ -997,11 +997,11 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
     for (theta, ending, starting, around), free_here in zip(boundaries, at_boundary):
         xtol = 16 * tol.position / max(seg_length(theta), 1e-300)
         entries = []
-        for rec in ending + starting:
-            lk, uk = rec[2]
-            lv, uv = sweep.curve_values(np.array([lk, uk]), theta)
-            entries.extend([(lv, lk), (uv, uk)])
-        entries = sorted((float(np.clip(v, 0.0, 1.0)), k) for v, k in entries if np.isfinite(v))
+        recs = ending + starting
+        if recs:
+            keys = [k for rec in recs for k in rec[2]]
+            vals = sweep.curve_values(np.array(keys), theta)
+            entries = sorted((min(max(float(v), 0.0), 1.0), k) for v, k in zip(vals.tolist(), keys) if math.isfinite(v))
         i = 0
         while i < len(entries):
             j = i
@@ -1021,10 +1021,13 @@ def faces_of_contact(sweep: ContactSweep, leaves, tol: Tolerance):
                     vertices.append((theta, float(x), float(y), (cd.contact, *labels)))
             i = j + 1
         # exact fits that exist at this angle only: free here, in neither neighbouring slab
+        if not free_here:
+            continue
         cover = []
-        for lk, uk in around:
-            lv, uv = sweep.curve_values(np.array([lk, uk]), theta)
-            cover.append((lv - xtol, uv + xtol))
+        if around:
+            keys = [k for pair in around for k in pair]
+            vals = sweep.curve_values(np.array(keys), theta).tolist()
+            cover = [(vals[2 * i] - xtol, vals[2 * i + 1] + xtol) for i in range(len(around))]
         for lk, uk, lv, uv in free_here:
             if not any(c0 <= lv and uv <= c1 for c0, c1 in cover):
                 out_faces.append(Face(cd.contact, theta, theta, curve(lk), curve(uk), cd.U0, cd.U1, cd.e, cd.f,

@@ -88,6 +88,11 @@ def trig2_eval(k, theta):
     return k[..., 0] + k[..., 1] * c + k[..., 2] * s + k[..., 3] * (c * c - s * s) + k[..., 4] * (2 * s * c)
 
 
+def _trig2_at(k, c, s):
+    """:func:`trig2_eval` with ``cos θ``, ``sin θ`` given (the same arithmetic)."""
+    return k[..., 0] + k[..., 1] * c + k[..., 2] * s + k[..., 3] * (c * c - s * s) + k[..., 4] * (2 * s * c)
+
+
 def trig2_deriv(k):
     k = np.asarray(k, dtype=float)
     z = np.zeros_like(k[..., 0])
@@ -202,8 +207,9 @@ def cs_roots(f, tol: float = ANGLE_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
 def _polish_cs(f, th, iterations: int = 3):
     d = cs_deriv(f)
     for _ in range(iterations):
-        v = cs_eval(f, th)
-        dv = cs_eval(d, th)
+        c, s = np.cos(th), np.sin(th)
+        v = f[..., 0] * c + f[..., 1] * s + f[..., 2]
+        dv = d[..., 0] * c + d[..., 1] * s + d[..., 2]
         # at a double root the derivative vanishes with the value: the closed form is already exact there
         safe = np.abs(dv) > 1e-6 * np.abs(f).sum(axis=-1)
         step = np.where(safe, v / np.where(safe, dv, 1.0), 0.0)
@@ -311,8 +317,9 @@ def _polish_trig2(k, th, iterations: int = 6):
     dk = trig2_deriv(k)
     th0 = th.copy()
     for _ in range(iterations):
-        v = trig2_eval(k, th)
-        dv = trig2_eval(dk, th)
+        c, s = np.cos(th), np.sin(th)
+        v = _trig2_at(k, c, s)
+        dv = _trig2_at(dk, c, s)
         safe = np.abs(dv) > 1e-7
         step = np.where(safe, v / np.where(safe, dv, 1.0), 0.0)
         th = th - np.clip(step, -1e-2, 1e-2)
