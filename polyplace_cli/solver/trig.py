@@ -206,14 +206,27 @@ def cs_roots(f, tol: float = ANGLE_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
 
 def _polish_cs(f, th, iterations: int = 3):
     d = cs_deriv(f)
+    scale = np.abs(f).sum(axis=-1)
+    th = np.array(th, dtype=float)
+    act = np.arange(th.size)
+    t, fa, da, sa = th.copy(), f, d, scale
     for _ in range(iterations):
-        c, s = np.cos(th), np.sin(th)
-        v = f[..., 0] * c + f[..., 1] * s + f[..., 2]
-        dv = d[..., 0] * c + d[..., 1] * s + d[..., 2]
+        c, s = np.cos(t), np.sin(t)
+        v = fa[..., 0] * c + fa[..., 1] * s + fa[..., 2]
+        dv = da[..., 0] * c + da[..., 1] * s + da[..., 2]
         # at a double root the derivative vanishes with the value: the closed form is already exact there
-        safe = np.abs(dv) > 1e-6 * np.abs(f).sum(axis=-1)
+        safe = np.abs(dv) > 1e-6 * sa
         step = np.where(safe, v / np.where(safe, dv, 1.0), 0.0)
-        th = th - np.clip(step, -1e-3, 1e-3)
+        new = t - np.clip(step, -1e-3, 1e-3)
+        th[act] = new
+        # an angle Newton leaves where it is stays there: only the others go on (the same result)
+        moved = new != t
+        if not moved.any():
+            break
+        if not moved.all():
+            act, fa, da, sa = act[moved], fa[moved], da[moved], sa[moved]
+            new = new[moved]
+        t = new
     return th
 
 
@@ -316,13 +329,25 @@ def _merge_double(kk, idx, th, tol):
 def _polish_trig2(k, th, iterations: int = 6):
     dk = trig2_deriv(k)
     th0 = th.copy()
+    th = np.array(th, dtype=float)
+    act = np.arange(th.size)
+    t, ka, dka = th.copy(), k, dk
     for _ in range(iterations):
-        c, s = np.cos(th), np.sin(th)
-        v = _trig2_at(k, c, s)
-        dv = _trig2_at(dk, c, s)
+        c, s = np.cos(t), np.sin(t)
+        v = _trig2_at(ka, c, s)
+        dv = _trig2_at(dka, c, s)
         safe = np.abs(dv) > 1e-7
         step = np.where(safe, v / np.where(safe, dv, 1.0), 0.0)
-        th = th - np.clip(step, -1e-2, 1e-2)
+        new = t - np.clip(step, -1e-2, 1e-2)
+        th[act] = new
+        # an angle Newton leaves where it is stays there: only the others go on (the same result)
+        moved = new != t
+        if not moved.any():
+            break
+        if not moved.all():
+            act, ka, dka = act[moved], ka[moved], dka[moved]
+            new = new[moved]
+        t = new
     bad = np.abs(trig2_eval(k, th)) > ROOT_RESIDUAL
     if bad.any():
         # a near-double root: Newton converges slowly on T, so polish the extremum (T' = 0) instead
