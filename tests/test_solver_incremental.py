@@ -115,7 +115,7 @@ def test_hypothesis_sequences(shapes, angle):
     assert a == b
 
 
-def test_a_small_state_cache_gives_the_same_answers_and_stays_in_its_bound():
+def test_a_small_state_cache_gives_the_same_answers_and_stays_in_its_bound(monkeypatch):
     # a run of thousands of parts must not keep every state it ever built (it did: 2 GB for
     # 1,000 parts); evicted states are rebuilt or extended from a shorter prefix, same answers
     parts = [frame(4, 2), rect(0, 0, 2, 2), star(5, 0.6, 1.4), comb(3, 3, 2, 1), l_shape(3, 1)] * 3
@@ -123,6 +123,9 @@ def test_a_small_state_cache_gives_the_same_answers_and_stays_in_its_bound():
     tol = Tolerance.for_bounds(container.bounds)
     angles = [0.0, math.pi / 2]
     ref, _, _ = greedy(parts, angles, container, tol, True)
+    from polyplace_cli.solver import incremental
+
+    monkeypatch.setattr(incremental, "RECENT", 0)  # no working set kept past the bound
     inc = IncrementalSolver(tol, max_bytes=150_000)
     placed: list[Shape] = []
     answers = []
@@ -134,6 +137,9 @@ def test_a_small_state_cache_gives_the_same_answers_and_stays_in_its_bound():
             if v is not None and (best is None or (v.x, v.y) < (best[1].x, best[1].y)):
                 best = (a, v)
             assert inc.cached_bytes() <= inc.max_bytes or len(inc._states) == 1
+            import gc
+
+            gc.collect()
             held = {id(o): o for st in inc._states.values() for o in st.obstacles}
             assert inc.cached_bytes() == (sum(st.nbytes for st in inc._states.values())
                                           + sum(o.nbytes for o in held.values()))
@@ -230,3 +236,20 @@ def test_contacts_in_blocks_are_the_contacts_in_the_same_order():
         obstacle_pairs.BLOCK_PAIRS = old
     for f in ("a", "b", "kind", "pj", "ek"):
         assert np.array_equal(getattr(whole, f), getattr(blocks, f)), f
+
+
+def test_the_working_set_stays_when_it_outgrows_the_cache():
+    # the four angles' latest states share nothing: with a byte bound below them, evicting the
+    # least recently used one rebuilt it from nothing at its next query, every query (O(n^2))
+    parts = [star(5, 0.6, 1.4)] * 14
+    container = rect(0, 0, 30, 9)
+    tol = Tolerance.for_bounds(container.bounds)
+    angles = [0.0, math.pi / 2, math.pi, 3 * math.pi / 2]
+    inc = IncrementalSolver(tol, max_bytes=10_000)
+    placed: list[Shape] = []
+    for s in parts:
+        found = [(v.x, v.y, a) for a in angles if (v := inc.bottom_left(s, s, a, container, tuple(placed)))]
+        x, y, a = min(found)
+        placed.append(s.placed(a, x, y))
+    assert inc.stats["started"] == len(angles)  # each angle's state built once, then extended
+    assert inc.cached_bytes() > inc.max_bytes  # over the bound: the working set needs it

@@ -23,6 +23,7 @@ nearby edges, not the whole layout.
 
 from __future__ import annotations
 
+import bisect
 import weakref
 from collections import OrderedDict
 from dataclasses import dataclass
@@ -40,6 +41,9 @@ from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 
 __all__ = ["IncrementalSolver"]
 
+
+#: states used by the last this many queries are never evicted for their bytes
+RECENT = 256
 
 #: a state this many placed parts behind is rebuilt in one pass rather than extended step by step
 REBUILD_LAG = 24
@@ -65,6 +69,7 @@ class _State:
     placed: tuple[Shape, ...]
     rings: int  # obstacle rings so far (global numbering)
     obstacles: list  # DenseObstacle or ChunkedObstacle, in order
+    boxes: np.ndarray  # (len(obstacles), 4): each one's lo and hi, as rows
     p0: np.ndarray  # (N, 2) piece ends
     p1: np.ndarray
     # contacts as (q, j, g): q = 0 part vertex j on edge g, 1 part vertex next(j) on edge g,
@@ -104,11 +109,15 @@ class IncrementalSolver:
         self.max_states = max_states
         self.max_bytes = max_bytes
         self._states: OrderedDict = OrderedDict()
-        self._bytes = 0
-        self._held: dict = {}  # id(obstacle) -> [cached states holding it, its bytes]
+        self._piece_bytes = 0  # the cached states' own arrays
+        self._used: dict = {}  # state key -> the query that last used it
+        # the bytes of the obstacles alive, each counted once (a finalizer takes them off when the
+        # last state holding it goes): no walk over a state's obstacles, which grow with the layout
+        self._obstacle_bytes = [0]
         # the latest state per (part, angle, container), while the cache holds it
         self._latest = weakref.WeakValueDictionary()
         self._parts: dict = {}
+        self._allowed: dict = {}  # container -> the last feasibility test made on it
         self._eroded_owner = weakref.WeakValueDictionary()
         self.stats = {"queries": 0, "extended": 0, "started": 0, "feasibility_tests": 0, "evicted": 0}
 
@@ -130,24 +139,26 @@ class IncrementalSolver:
         E = _edges_of(shape, self.tol.position, reverse, rings, ring0)
         b = np.asarray(shape.bounds)
         plo, phi = P.start.min(axis=0), P.start.max(axis=0)
-        return make_obstacle(P, E, self.tol.position, b[:2] - phi, b[2:] - plo, goff)
+        return self._counted(make_obstacle(P, E, self.tol.position, b[:2] - phi, b[2:] - plo, goff))
 
     def _state(self, key, part: Shape, angle: float, container: Shape, placed: tuple[Shape, ...]) -> _State:
-        ids = tuple(id(p) for p in placed)
+        ids = tuple(map(id, placed))
         base = (key, angle, container)  # objects, not ids: the cache keeps them alive
         got = self._states.get(base + ids)
-        if got is not None and all(a is b for a, b in zip(got.placed, placed)):
+        # tuples of shapes compare by identity (Shape has no __eq__), at C speed
+        if got is not None and got.placed == placed:
             self._states.move_to_end(base + ids)
+            self._used[base + ids] = self.stats["queries"]
             return got
         # the latest state of this part on this container, if it is a prefix; else the longest cached one
         state = self._latest.get(base)
         if state is not None and not (len(state.placed) <= len(placed)
-                                      and all(a is b for a, b in zip(state.placed, placed))):
+                                      and state.placed == placed[:len(state.placed)]):
             state = None
         if state is None:
             for n in range(len(placed) - 1, -1, -1):
                 s = self._states.get(base + ids[:n])
-                if s is not None and all(a is b for a, b in zip(s.placed, placed[:n])):
+                if s is not None and s.placed == placed[:n]:
                     state = s
                     break
         P = self._part(key, part, angle)
@@ -164,38 +175,36 @@ class IncrementalSolver:
         return state
 
     def _remember(self, base, state: _State) -> None:
-        k = base + tuple(id(p) for p in state.placed)
+        k = base + tuple(map(id, state.placed))
         old = self._states.pop(k, None)
         if old is not None:
-            self._release(old)
+            self._piece_bytes -= old.nbytes
+            del old
         self._states[k] = state
-        self._hold(state)
-        while len(self._states) > 1 and (len(self._states) > self.max_states or self._bytes > self.max_bytes):
+        self._used[k] = self.stats["queries"]
+        self._piece_bytes += state.nbytes
+        while len(self._states) > 1 and (len(self._states) > self.max_states
+                                         or self.cached_bytes() > self.max_bytes):
+            oldest = next(iter(self._states))
+            if self.stats["queries"] - self._used[oldest] < RECENT and len(self._states) <= self.max_states:
+                # the working set (the states the last queries used) stays, over the bound if it
+                # must: evicting it would rebuild it from nothing at the next query, over and over
+                break
             _, gone = self._states.popitem(last=False)
-            self._release(gone)
+            del self._used[oldest]
+            self._piece_bytes -= gone.nbytes
+            del gone  # its obstacles held by no other state go now, and their finalizers count them off
             self.stats["evicted"] += 1
 
-    def _hold(self, state: _State) -> None:
-        self._bytes += state.nbytes
-        for ob in state.obstacles:
-            h = self._held.get(id(ob))
-            if h is None:
-                h = self._held[id(ob)] = [0, ob.nbytes]
-                self._bytes += h[1]
-            h[0] += 1
-
-    def _release(self, state: _State) -> None:
-        self._bytes -= state.nbytes
-        for ob in state.obstacles:
-            h = self._held[id(ob)]
-            h[0] -= 1
-            if h[0] == 0:
-                del self._held[id(ob)]
-                self._bytes -= h[1]
-
     def cached_bytes(self) -> int:
-        """What the cached states hold, by the same count as ``max_bytes``."""
-        return self._bytes
+        """What the cache holds: the cached states' pieces, and the obstacles alive."""
+        return self._piece_bytes + self._obstacle_bytes[0]
+
+    def _counted(self, ob):
+        n = ob.nbytes
+        self._obstacle_bytes[0] += n
+        weakref.finalize(ob, _count_off, self._obstacle_bytes, n)
+        return ob
 
     def _build(self, P: PartEdges, container: Shape, placed: tuple[Shape, ...]) -> _State:
         """The state for ``placed`` from nothing, in one vectorized pass."""
@@ -205,7 +214,7 @@ class IncrementalSolver:
             last = obs[-1]
             obs.append(self._obstacle(P, shp, True, rings, last.goff + last.edges.count))
             rings += len(shp.rings) if self.part_in_part else 1
-        state = _State(tuple(placed), rings, obs, *self._empty())
+        state = _State(tuple(placed), rings, obs, _boxes_of(obs), *self._empty())
         edges = ObstacleEdges(*(np.concatenate([getattr(o.edges, f) for o in obs]) for f in
                                 ("start", "end", "prev", "ring", "index", "start_index", "end_index")))
         return self._add_pieces(P, container, state, contacts_in_blocks(P, edges), obs, per_obstacle=False)
@@ -225,7 +234,13 @@ class IncrementalSolver:
         lo = np.minimum(state.p0, state.p1)
         hi = np.maximum(state.p0, state.p1)
         near = np.all(hi >= ob.lo, axis=1) & np.all(lo <= ob.hi, axis=1)
-        keep = ~near
+        # a piece has no crossing inside, so the part's containment relations, hence its feasibility,
+        # are the same all along it, ends included: both ends found infeasible, it never holds a
+        # placement, nor will its clipped remains. Dropped, the pieces follow the free space's
+        # boundary instead of every contact the layout ever had (40 per placed part, 70 % dead).
+        live = ~(state.bad0 & state.bad1)
+        near &= live
+        keep = ~near & live
         parts = [tuple(a[keep] for a in (state.p0, state.p1, state.lab, state.lab0, state.lab1, state.bad0,
                                          state.bad1))]
         idx = np.nonzero(near)[0]
@@ -245,11 +260,11 @@ class IncrementalSolver:
         elif len(idx):
             parts.append(tuple(a[idx] for a in (state.p0, state.p1, state.lab, state.lab0, state.lab1,
                                                 state.bad0, state.bad1)))
-        merged = _State(state.placed + (shape,), rings, state.obstacles + [ob],
+        boxes = np.vstack([state.boxes, np.concatenate([ob.lo, ob.hi])[None, :]])
+        merged = _State(state.placed + (shape,), rings, state.obstacles + [ob], boxes,
                         *(np.concatenate([p[i] for p in parts]) for i in range(7)))
         # 2. the new obstacle's own contacts, clipped by every parallelogram near them
-        los = np.array([o.lo for o in merged.obstacles])
-        his = np.array([o.hi for o in merged.obstacles])
+        los, his = merged.boxes[:, :2], merged.boxes[:, 2:]
         meet = np.all(his >= ob.lo, axis=1) & np.all(los <= ob.hi, axis=1)
         nearby = [merged.obstacles[i] for i in np.nonzero(meet)[0]]
         C = contacts_in_blocks(P, ob.edges)
@@ -296,7 +311,7 @@ class IncrementalSolver:
         l0 = np.where((F.end0 < 0)[:, None], seg0, _clip_labels(Qall, F, F.end0))
         l1 = np.where((F.end1 < 0)[:, None], seg1, _clip_labels(Qall, F, F.end1))
         n = F.count
-        return _State(state.placed, state.rings, state.obstacles,
+        return _State(state.placed, state.rings, state.obstacles, state.boxes,
                       np.concatenate([state.p0, a + F.x0[:, None] * d]),
                       np.concatenate([state.p1, a + F.x1[:, None] * d]),
                       np.concatenate([state.lab, lab]), np.concatenate([state.lab0, l0]),
@@ -304,12 +319,18 @@ class IncrementalSolver:
                       np.concatenate([state.bad0, np.zeros(n, dtype=bool)]),
                       np.concatenate([state.bad1, np.zeros(n, dtype=bool)]))
 
+    @staticmethod
+    def _owner(state: _State, g: int):
+        """The obstacle holding global edge ``g``, and the edge's number in it (a binary search)."""
+        i = bisect.bisect_right(state.obstacles, g, key=lambda o: o.goff) - 1
+        ob = state.obstacles[i]
+        return ob, g - ob.goff
+
     def _decode(self, P: PartEdges, state: _State, row) -> Contact:
         """A (q, j, g) label as a Contact in ObstacleSet.rings numbering."""
         q, j, g = (int(v) for v in row)
-        goffs = [o.goff for o in state.obstacles]
-        ob = state.obstacles[int(np.searchsorted(goffs, g, side="right")) - 1]
-        E, k = ob.edges, g - ob.goff
+        ob, k = self._owner(state, g)
+        E = ob.edges
         if q == 1:
             j = int(next_in_ring(P.ring)[j])
         if q in (0, 1):
@@ -317,9 +338,30 @@ class IncrementalSolver:
         vertex = E.start_index[k] if q == 2 else E.end_index[k]
         return Contact(ContactKind.EDGE_VERTEX, int(P.ring[j]), int(P.index[j]), int(E.ring[k]), int(vertex))
 
+    def _line(self, P: PartEdges, state: _State, row) -> tuple[np.ndarray, np.ndarray]:
+        """The line of translations realizing contact (q, j, g): a base point and a direction."""
+        q, j, g = (int(v) for v in row)
+        ob, k = self._owner(state, g)
+        E = ob.edges
+        if q in (0, 1):  # part vertex j (q = 0) or j + 1 (q = 1) on obstacle edge k
+            p = P.start[j] if q == 0 else P.end[j]
+            return E.start[k] - p, E.end[k] - E.start[k]
+        v = E.start[k] if q == 2 else E.end[k]  # obstacle vertex on part edge j
+        return v - P.start[j], P.start[j] - P.end[j]
+
     # -- the query ---------------------------------------------------------------
     def allowed(self, container: Shape, placed: tuple[Shape, ...]) -> AllowedRegion:
-        return AllowedRegion(ObstacleSet(container, placed, self.part_in_part), self.tol)
+        """The feasibility test against ``placed``: the last one of this container, extended if
+        ``placed`` continues it (the constructive pass adds one part at a time), else anew."""
+        placed = tuple(placed)
+        last = self._allowed.get(container)
+        n = 0 if last is None else len(last.obstacles.placed)
+        if last is not None and n <= len(placed) and last.obstacles.placed == placed[:n]:
+            got = last if n == len(placed) else last.extended(placed[n:])
+        else:
+            got = AllowedRegion(ObstacleSet(container, placed, self.part_in_part), self.tol)
+        self._allowed[container] = got
+        return got
 
     def bottom_left(self, key, part: Shape, angle: float, container: Shape,
                     placed: tuple[Shape, ...], allowed: AllowedRegion | None = None) -> FreeVertex | None:
@@ -344,9 +386,7 @@ class IncrementalSolver:
         best = None
         i = 0
         chunk = 8
-        while i < len(order):
-            if best is not None and ends[order[i], 0] > ends[best, 0] + tol:
-                break
+        while i < len(order) and best is None:
             sel = order[i:i + chunk]
             ok = allowed.contains(part, angle, ends[sel])
             self.stats["feasibility_tests"] += len(sel)
@@ -361,12 +401,38 @@ class IncrementalSolver:
             chunk = min(64, chunk * 2)
         if best is None:
             return None
+        # the same x within tol, lower: only the untested candidates below the best can be that,
+        # lowest first (a column of parts has hundreds at one x; testing them all, feasible ones
+        # again at every query, made each placement cost the column's height)
+        rest = order[i:]
+        rest = rest[(ends[rest, 0] <= ends[best, 0] + tol) & (ends[rest, 1] < ends[best, 1])]
+        rest = rest[np.argsort(ends[rest, 1], kind="stable")]
+        j, chunk = 0, 8
+        while j < len(rest):
+            sel = rest[j:j + chunk]
+            ok = allowed.contains(part, angle, ends[sel])
+            self.stats["feasibility_tests"] += len(sel)
+            good = np.flatnonzero(ok)
+            for e in sel[:good[0] if len(good) else len(sel)]:
+                (state.bad0 if e < n else state.bad1)[e % n] = True
+            if len(good):
+                best = sel[good[0]]
+                break
+            j += len(sel)
+            chunk = min(64, chunk * 2)
         f = best % n
-        c1 = self._decode(P, state, state.lab[f])
-        c2 = self._decode(P, state, state.lab0[f] if best < n else state.lab1[f])
-        x, y = _exact_double_contact(part, angle, container, placed, self.part_in_part, c1, c2,
-                                     ends[best], 16 * tol)
+        r1, r2 = state.lab[f], (state.lab0[f] if best < n else state.lab1[f])
+        c1, c2 = self._decode(P, state, r1), self._decode(P, state, r2)
+        x, y = _exact_double_contact(self._line(P, state, r1), self._line(P, state, r2), ends[best], 16 * tol)
         return FreeVertex(x, y, (c1, c2), angle)
+
+
+def _boxes_of(obstacles: list) -> np.ndarray:
+    return np.array([np.concatenate([o.lo, o.hi]) for o in obstacles]).reshape(-1, 4)
+
+
+def _count_off(counter: list, n: int) -> None:
+    counter[0] -= n
 
 
 def _clip_labels(Q: Parallelograms, F, code: np.ndarray) -> np.ndarray:
@@ -380,37 +446,13 @@ def _clip_labels(Q: Parallelograms, F, code: np.ndarray) -> np.ndarray:
     return out
 
 
-def _contact_line(part_rings, obstacle_rings, c: Contact):
-    """The line of translations realizing contact ``c``: a base point and a direction."""
-    pr = part_rings[c.part_ring]
-    orr = obstacle_rings[c.obstacle_ring]
-    if c.kind is ContactKind.VERTEX_EDGE:
-        p = pr[c.part_index]
-        a, b = orr[c.obstacle_index], orr[(c.obstacle_index + 1) % len(orr)]
-        return a - p, b - a
-    v = orr[c.obstacle_index]
-    a, b = pr[c.part_index], pr[(c.part_index + 1) % len(pr)]
-    return v - a, a - b
-
-
-def _exact_double_contact(part, angle, container, placed, part_in_part, c1, c2, approx, reach):
+def _exact_double_contact(line1, line2, approx, reach):
     """The double contact recomputed from its two contacts' lines (clipping rounds twice).
 
     Falls back to ``approx`` where the lines are parallel or the intersection
     is farther than ``reach`` from it (a degenerate label).
     """
-    from ..geometry import rotation_matrix
-
-    R = rotation_matrix(angle)
-    part_rings = [r @ R.T for r in part.rings]
-    obstacle_rings = list(container.rings)
-    for p in placed:
-        obstacle_rings.extend(p.rings if part_in_part else (p.outer,))
-    try:
-        b1, d1 = _contact_line(part_rings, obstacle_rings, c1)
-        b2, d2 = _contact_line(part_rings, obstacle_rings, c2)
-    except IndexError:
-        return float(approx[0]), float(approx[1])
+    (b1, d1), (b2, d2) = line1, line2
     den = d1[0] * d2[1] - d1[1] * d2[0]
     if abs(den) <= 1e-12 * np.hypot(*d1) * np.hypot(*d2):
         return float(approx[0]), float(approx[1])

@@ -44,6 +44,10 @@ CHUNK = 8
 TREE_BYTES_PER_BOX = 480
 #: edge pairs examined at once where all of them are (contacts, parallelograms): bounds the temporaries
 BLOCK_PAIRS = 250_000
+#: obstacles with more parallelograms than this find them through a tree; the others by brute force,
+#: this many (segment, parallelogram) box tests at a time
+TREE_FROM = 400
+BRUTE_PAIRS = 40_000
 
 _Z = np.zeros(0, dtype=np.int64)
 
@@ -78,15 +82,30 @@ class DenseObstacle:
 
     @property
     def nbytes(self) -> int:
-        """Bytes of its arrays, and of its tree as shapely keeps one box per parallelogram."""
+        """Bytes of its arrays, and of the tree it would build (one box per parallelogram)."""
         q = self.para
         arrays = _edge_arrays(self.edges) + (q.j, q.k, q.a, q.b, q.lo, q.hi)
-        return sum(a.nbytes for a in arrays) + TREE_BYTES_PER_BOX * q.count
+        tree = TREE_BYTES_PER_BOX * q.count if q.count > TREE_FROM else 0
+        return sum(a.nbytes for a in arrays) + tree
 
     def candidates(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, Parallelograms]:
         """(segment, row) pairs whose boxes meet, rows into the returned parallelograms."""
-        if self.para.count == 0 or len(lo) == 0:
-            return _Z, _Z, self.para
+        q = self.para
+        if q.count == 0 or len(lo) == 0:
+            return _Z, _Z, q
+        if q.count <= TREE_FROM:
+            # few parallelograms: compare them with the segments all at once, no tree to build
+            # nor to keep (most obstacles are asked a few times, by the parts placed next to them)
+            step = max(1, BRUTE_PAIRS // q.count)
+            cis, pis = [], []
+            for s in range(0, len(lo), step):
+                l, h = lo[s:s + step], hi[s:s + step]
+                meet = ((q.lo[None, :, 0] <= h[:, None, 0]) & (q.hi[None, :, 0] >= l[:, None, 0])
+                        & (q.lo[None, :, 1] <= h[:, None, 1]) & (q.hi[None, :, 1] >= l[:, None, 1]))
+                ci, pi = np.nonzero(meet)
+                cis.append(ci + s)
+                pis.append(pi)
+            return np.concatenate(cis), np.concatenate(pis), q
         if self._tree is None:
             self._tree = shapely.STRtree(_boxes(self.para.lo, self.para.hi))
         ci, pi = self._tree.query(_boxes(lo, hi))
