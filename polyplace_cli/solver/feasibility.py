@@ -43,11 +43,20 @@ def _erode(g, d: float):
 
 
 class AllowedRegion:
-    """The forbidden pieces of an obstacle set, eroded and indexed for fast tests."""
+    """The forbidden pieces of an obstacle set, eroded and indexed for fast tests.
 
-    def __init__(self, obstacles: ObstacleSet, tol: Tolerance):
+    The pieces are kept in a few STRtrees of doubling sizes (the logarithmic
+    method): ``extended`` adds placed parts to a copy at an amortized cost of
+    O(log n) tree entries per part, instead of a new tree over every piece at
+    every placement, and a test asks each tree (O(log n) of them).
+    """
+
+    def __init__(self, obstacles: ObstacleSet, tol: Tolerance, _levels: tuple | None = None):
         self.obstacles = obstacles
         self.tol = tol
+        if _levels is not None:
+            self._levels = _levels
+            return
         d = OVERLAP_ALLOWANCE * tol.position
         pieces = []
         c = obstacles.container
@@ -60,15 +69,30 @@ class AllowedRegion:
             pieces.append(frame)
             pieces.extend(shapely.Polygon(h) for h in c.holes)
         eroded = [e for e in (_erode(g, d) for g in pieces) if not e.is_empty]
-        for p in obstacles.placed:
-            key = (d, obstacles.part_in_part)
+        eroded.extend(self._eroded_placed(obstacles.placed))
+        self._levels = _push((), eroded)
+
+    def _eroded_placed(self, placed) -> list:
+        d = OVERLAP_ALLOWANCE * self.tol.position
+        key = (d, self.obstacles.part_in_part)
+        out = []
+        for p in placed:
             per = _ERODED.setdefault(p, {})
             if key not in per:
-                per[key] = _erode(p.to_shapely() if obstacles.part_in_part else shapely.Polygon(p.outer), d)
+                per[key] = _erode(p.to_shapely() if self.obstacles.part_in_part else shapely.Polygon(p.outer), d)
             if not per[key].is_empty:
-                eroded.append(per[key])
-        self.pieces = eroded
-        self.tree = shapely.STRtree(eroded) if eroded else None
+                out.append(per[key])
+        return out
+
+    def extended(self, more: tuple[Shape, ...]) -> "AllowedRegion":
+        """This region with the parts ``more`` placed as well (this one is unchanged)."""
+        obstacles = ObstacleSet(self.obstacles.container, self.obstacles.placed + tuple(more),
+                                self.obstacles.part_in_part)
+        return AllowedRegion(obstacles, self.tol, _push(self._levels, self._eroded_placed(more)))
+
+    @property
+    def pieces(self) -> list:
+        return [g for level, _ in self._levels for g in level]
 
     def contains(self, part: Shape, angle: float, us: np.ndarray) -> np.ndarray:
         """For each translation ``u`` (rows of ``us``): does the placed part avoid every forbidden piece?"""
@@ -77,8 +101,8 @@ class AllowedRegion:
             return np.zeros(0, dtype=bool)
         polys = self.placed(part, angle, us)
         ok = np.ones(len(us), dtype=bool)
-        if self.tree is not None:
-            hit, _ = self.tree.query(polys, predicate="intersects")
+        for _, tree in self._levels:
+            hit, _ = tree.query(polys, predicate="intersects")
             ok[hit] = False
         return ok
 
@@ -91,3 +115,16 @@ class AllowedRegion:
             holes = np.stack([shapely.linearrings(h[None, :, :] + us[:, None, :]) for h in rings[1:]], axis=1)
             return shapely.polygons(shells, holes)
         return shapely.polygons(shells)
+
+
+def _push(levels: tuple, pieces: list) -> tuple:
+    """``levels`` (each a (pieces, tree) pair, sizes decreasing) with ``pieces`` added, merging
+    the smaller levels into one while the new one is at least as large (a binary counter)."""
+    if not pieces:
+        return levels
+    levels = list(levels)
+    new = tuple(pieces)
+    while levels and len(levels[-1][0]) <= len(new):
+        new = levels.pop()[0] + new
+    levels.append((new, shapely.STRtree(new)))
+    return tuple(levels)
