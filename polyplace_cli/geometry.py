@@ -18,6 +18,7 @@ from the same instance scale.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
@@ -132,8 +133,10 @@ class Shape:
     def area(self) -> float:
         return signed_area(self.outer) + sum(signed_area(h) for h in self.holes)
 
-    @property
+    @functools.cached_property
     def bounds(self) -> tuple[float, float, float, float]:
+        # cached: a shape's rings are not changed after it is made, and the nesting asks this of
+        # every placed part at every placement
         lo = self.outer.min(axis=0)
         hi = self.outer.max(axis=0)
         return (float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1]))

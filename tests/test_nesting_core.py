@@ -216,10 +216,12 @@ def test_a_time_limited_run_is_reproduced_by_its_evaluation_count():
 
 
 def test_a_time_limit_shorter_than_the_constructive_pass_is_honoured_and_replayable():
-    many = [part(p.shape, p.name, quantity=p.quantity * 6) for p in MIXED]  # 72 items, 4 angles each
+    # 480 items, 4 angles each: a pass of several seconds (72 items fit in 0.5 s once the solver
+    # got faster, and the test then saw the search start)
+    many = [part(p.shape, p.name, quantity=p.quantity * 40) for p in MIXED]
     timed = nest([Sheet.parse_spec("strip:30")], many, NestOptions(time_limit=0.5))
     assert timed.seconds <= 1.5
-    assert 0 < timed.evaluations < 72 * 4
+    assert 0 < timed.evaluations < 480 * 4
     assert timed.unplaced and all(u.reason == "not placed: the run's budget ran out before its turn"
                                   for u in timed.unplaced)
     again = nest([Sheet.parse_spec("strip:30")], many, NestOptions(evaluations=timed.evaluations))

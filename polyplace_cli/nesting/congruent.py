@@ -23,6 +23,9 @@ class Congruence:
 
     def __init__(self, position_tol: float):
         self.eps = 1e-3 * position_tol
+        # the tolerance is 1e-9 of the layout's size D: cells of 1e-12 D², far wider than the
+        # rounding between two copies' areas (about 1e-16 D x perimeter)
+        self.area_cell = max(1e6 * position_tol * position_tol, 1e-300)
         self._of: dict = {}  # shape -> (representative, d)
         self._by_signature: dict = {}  # signature -> [(representative, its normalized vertices)]
 
@@ -33,15 +36,20 @@ class Congruence:
         pts = np.vstack(shape.rings)
         lo = pts.min(axis=0)
         rel = pts - lo
-        # a coarse key (ring sizes, the first vertex, the extent), then the exact test
-        grid = max(self.eps, 1e-300) * 1e3
-        sig = (tuple(len(r) for r in shape.rings), tuple(np.round(rel[0] / grid).astype(np.int64)),
-               tuple(np.round((pts.max(axis=0) - lo) / grid).astype(np.int64)))
+        # a coarse key (ring sizes, the area in cells of ``area_cell``), looked up in its cell and
+        # both neighbours so that rounding at a cell's edge cannot split two copies; then the
+        # exact test, vertex for vertex
+        sizes = tuple(len(r) for r in shape.rings)
+        cell = int(np.floor(float(shape.area) / self.area_cell))
         got = None
-        for rep, rep_rel, rep_lo in self._by_signature.get(sig, ()):
-            if np.max(np.abs(rel - rep_rel)) <= self.eps:
-                got = (rep, lo - rep_lo)
+        for c in (cell, cell - 1, cell + 1):
+            for rep, rep_rel, rep_lo in self._by_signature.get((sizes, c), ()):
+                if np.max(np.abs(rel - rep_rel)) <= self.eps:
+                    got = (rep, lo - rep_lo)
+                    break
+            if got is not None:
                 break
+        sig = (sizes, cell)
         if got is None:
             got = (shape, np.zeros(2))
             self._by_signature.setdefault(sig, []).append((shape, rel, lo))

@@ -24,6 +24,8 @@ import math
 import os
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from ..solver.types import FreeVertex, ObstacleSet
@@ -79,6 +81,7 @@ class Placer:
         # of each sheet's placed parts, so replayed prefixes cost nothing
         self._incremental = IncrementalSolver(tol, part_in_part)
         self._congruence = Congruence(tol.position)
+        self._boxes: dict = {}  # sheet piece -> _Boxes of its placed parts
         self._rotation_mod = None
 
     # -- the solver, in one place ------------------------------------------
@@ -142,7 +145,8 @@ class Placer:
         found: list[Candidate] = []
         for ci, c in enumerate(containers):
             cb = c.bounds
-            near = tuple(p for p in placed if _boxes_meet(p.bounds, cb))
+            # one piece of sheet holds every placed part; of several, each sees those it meets
+            near = placed if len(containers) == 1 else tuple(p for p in placed if _boxes_meet(p.bounds, cb))
             obs = self.obstacles(c, near)
             solver = None
             if ptype.continuous and orientations is None:
@@ -190,6 +194,13 @@ class Placer:
         return None
 
     # -- the invariant -------------------------------------------------------
+    def _meeting(self, container: Shape, placed: tuple, b) -> list:
+        """The placed parts whose boxes meet ``b`` (a box array kept per sheet piece as it grows)."""
+        boxes = self._boxes.get(container)
+        if boxes is None:
+            boxes = self._boxes[container] = _Boxes()
+        return boxes.meeting(tuple(placed), b)
+
     def problem(self, shape: Shape, container: Shape, placed: tuple[Shape, ...]) -> str | None:
         """Why ``shape`` is not a valid placement (an overlap deeper than the tolerance), or None."""
         p = shape.to_shapely()
@@ -198,14 +209,31 @@ class Placer:
         out = p.difference(container.to_shapely()).area
         if out > limit:
             return f"placement leaves the sheet by area {out:.3g} (tolerance {limit:.3g}) at {shape.bounds}"
-        for q in placed:
-            if not _boxes_meet(q.bounds, shape.bounds):
-                continue
+        for q in self._meeting(container, placed, shape.bounds):
             qs = (q.without_holes() if not self.part_in_part else q).to_shapely()
             a = p.intersection(qs).area
             if a > limit:
                 return f"placement overlaps a placed part by area {a:.3g} (tolerance {limit:.3g}) at {shape.bounds}"
         return None
+
+
+class _Boxes:
+    """The bounding boxes of a sequence of placed parts, as an array grown with the sequence."""
+
+    def __init__(self) -> None:
+        self.placed: tuple = ()
+        self.boxes = np.zeros((0, 4))
+
+    def meeting(self, placed: tuple, b) -> list:
+        n = len(self.placed)
+        if not (n <= len(placed) and self.placed == placed[:n]):
+            n, self.boxes = 0, np.zeros((0, 4))
+        if n < len(placed):
+            self.boxes = np.vstack([self.boxes, np.array([q.bounds for q in placed[n:]], dtype=float)])
+        self.placed = placed
+        B = self.boxes
+        hit = np.flatnonzero((B[:, 0] <= b[2]) & (b[0] <= B[:, 2]) & (B[:, 1] <= b[3]) & (b[1] <= B[:, 3]))
+        return [placed[i] for i in hit]
 
 
 def _candidate(ptype: PartType, o: Orientation, v: FreeVertex, container: int) -> Candidate:
