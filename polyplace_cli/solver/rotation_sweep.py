@@ -16,6 +16,24 @@ two kinds:
   costs one quartic per neighbouring pair per slab, instead of one per pair of
   bounds.
 
+Most of a contact's segment is blocked at most angles, and the work goes
+where something is free (the speed-ups keep every face and vertex, bit for
+bit):
+
+- a pair that provably blocks nowhere over the contact's arcs (in each
+  interval between its linear events one constraint fails at both ends of the
+  segment) gets no quartics and is left out of every evaluation; a crossing of
+  two bounds of one pair is solved only when it may have a root where its pair
+  may block;
+- a slab blocked all through by a *chain* of strictly overlapping intervals,
+  from ξ = 0 to 1, whose linked curves do not meet within it, has no free
+  interval anywhere: it is an empty leaf at once. At the first level one chain
+  covers a whole run of slabs, up to the next event of one of its pairs or
+  meeting of its links, found without evaluating each slab;
+- no quartic is solved for two curves whose trig2 crossing provably keeps its
+  sign over the slab (its value at the middle beyond its slope bound times the
+  half-width, with a margin past the root finder's residual).
+
 Consecutive slabs with the same two bounding curves merge into a face. Where
 two different curves bounding faces meet at a slab boundary — a free interval
 born or dying (low = up), or a face's bound handing over to another curve —
@@ -280,6 +298,10 @@ class ContactSweep:
     def evaluate(self, thetas):
         """Blocked intervals at many angles: ``(blocking, lam, mu, lkey, ukey)``, each ``(T, K)``."""
         thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
+        if thetas.size == 1:
+            # one angle would go through BLAS's matrix-vector product, which rounds differently from the
+            # matrix product: evaluate it twice, so that a value never depends on what it was batched with
+            return tuple(x[:1] for x in self.evaluate(np.repeat(thetas, 2)))
         cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)])  # (3, T)
         K = len(self._cols)
         T = cs1.shape[1]
