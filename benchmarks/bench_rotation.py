@@ -127,7 +127,7 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
-def profile_case(m: int, n_placed: int, top: int = 18) -> str:
+def profile_case(m: int, n_placed: int, top: int = 24) -> str:
     part = moving_part(m)
     obs = scene(n_placed)
     tol = Tolerance.for_bounds(SHEET)
@@ -155,8 +155,8 @@ def main(argv=None) -> int:
     else:
         cases = [(6, 0), (6, 2), (6, 5), (6, 10), (10, 0), (10, 2), (10, 5), (10, 10)]
         reference = (10, 10)
-    # the profile runs a mid-sized case again under cProfile (the reference would take twice as long)
-    profiled = (6, 5) if not args.quick else (6, 2)
+    # the profile runs the reference case again under cProfile (about 1.5 times as long)
+    profiled = reference
     rows = []
     for m, k in cases:
         r = run_case(m, k)
@@ -182,7 +182,8 @@ Sheet {SHEET[2]:g} x {SHEET[3]:g} with 5 square defects; placed parts are stars 
 (radius 6-8); the moving part is a non-convex star (radius 9) with m vertices; n counts every
 obstacle edge (sheet, defects, placed parts). "swept" are the contacts whose direction-test arc is
 not empty; "pairs" the edge pairs within reach summed over contacts (locality, §6); "slabs" the
-leaf slabs of all θ-sweeps; "quartics" the trig2 root problems solved; "feasibility tests" one
+leaf slabs of all θ-sweeps (consecutive slabs with nothing free counted as one); "quartics" the trig2
+root problems solved; "feasibility tests" one
 per connected piece plus one per face at the tolerance's scale.
 
 {tab}
