@@ -42,6 +42,10 @@ from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 __all__ = ["IncrementalSolver"]
 
 
+#: what numpy and Python add to a state's or an obstacle's arrays (headers, the dataclass, its
+#: finalizer), measured with tracemalloc: about 5.5 kB for a state and its obstacle together
+OBJECT_BYTES = 2800
+
 #: states used by the last this many queries are never evicted for their bytes
 RECENT = 256
 
@@ -83,8 +87,11 @@ class _State:
 
     @property
     def nbytes(self) -> int:
-        """Bytes of this state's own arrays (the obstacles are shared with its neighbours)."""
-        return sum(a.nbytes for a in (self.p0, self.p1, self.lab, self.lab0, self.lab1, self.bad0, self.bad1))
+        """Bytes of this state's own arrays and lists (the obstacles are shared with its neighbours)."""
+        own = sum(a.nbytes for a in (self.p0, self.p1, self.lab, self.lab0, self.lab1, self.bad0, self.bad1,
+                                     self.boxes))
+        # the obstacle list and placed tuple (8 bytes a reference each), the objects' headers
+        return own + 16 * len(self.obstacles) + OBJECT_BYTES
 
 
 class IncrementalSolver:
@@ -103,7 +110,7 @@ class IncrementalSolver:
     """
 
     def __init__(self, tol: Tolerance, part_in_part: bool = True, max_states: int = 4096,
-                 max_bytes: int = 512 << 20):
+                 max_bytes: int = 256 << 20):
         self.tol = tol
         self.part_in_part = part_in_part
         self.max_states = max_states

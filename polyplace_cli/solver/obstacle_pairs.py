@@ -42,6 +42,8 @@ LARGE_PAIRS = 50_000
 CHUNK = 8
 #: what a shapely STRtree over boxes holds per box (the box, about 410 B, and its node), measured by RSS
 TREE_BYTES_PER_BOX = 480
+#: what numpy and Python add to an obstacle's arrays (headers, the dataclass, its finalizer)
+OBJECT_BYTES = 2800
 #: edge pairs examined at once where all of them are (contacts, parallelograms): bounds the temporaries
 BLOCK_PAIRS = 250_000
 #: obstacles with more parallelograms than this find them through a tree; the others by brute force,
@@ -86,7 +88,7 @@ class DenseObstacle:
         q = self.para
         arrays = _edge_arrays(self.edges) + (q.j, q.k, q.a, q.b, q.lo, q.hi)
         tree = TREE_BYTES_PER_BOX * q.count if q.count > TREE_FROM else 0
-        return sum(a.nbytes for a in arrays) + tree
+        return sum(a.nbytes for a in arrays) + tree + OBJECT_BYTES
 
     def candidates(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, Parallelograms]:
         """(segment, row) pairs whose boxes meet, rows into the returned parallelograms."""
@@ -131,7 +133,7 @@ class ChunkedObstacle:
     def nbytes(self) -> int:
         m, n = self.part.count, self.edges.count
         runs = -(-m // CHUNK) * -(-n // CHUNK)
-        return sum(a.nbytes for a in _edge_arrays(self.edges)) + runs * (TREE_BYTES_PER_BOX + 48)
+        return sum(a.nbytes for a in _edge_arrays(self.edges)) + runs * (TREE_BYTES_PER_BOX + 48) + OBJECT_BYTES
 
     def _run_boxes(self):
         if self._runs is None:
