@@ -313,3 +313,15 @@ def test_a_shape_only_nearly_congruent_is_its_own():
     # holes count: the same outline with a hole is another shape
     holed = Shape(a.outer + (70, 0), (np.array([(71, 1), (71, 2), (72, 2), (72, 1)], float),))
     assert c.representative(holed)[0] is holed
+
+
+def test_a_part_of_too_many_vertices_is_refused_naming_its_file():
+    # the corpus's 1,000,000-vertex outlines ran out of 3 GiB in nest (exit 3); now exit 2, said why
+    from polyplace_cli.errors import InputError
+    from polyplace_cli.nesting import core
+
+    n = core.MAX_VERTICES + 1
+    t = 2 * np.pi * np.arange(n) / n
+    dust = part(Shape(np.column_stack([50 + 40 * np.cos(t), 50 + 40 * np.sin(t)])), "dust")
+    with pytest.raises(InputError, match=r"dust\.dxf: part 'dust' has 250,001 vertices"):
+        nest([Sheet.parse_spec("100x100")], [dust], NestOptions())

@@ -26,6 +26,10 @@ from .sheets import Stock, strip_length_bound
 
 __all__ = ["nest", "oversized_parts", "Progress"]
 
+#: vertices of one part or sheet outline that nest takes: 100,000 cost 9 s and 0.45 GB on its own
+#: sheet; 1,000,000 (a curve flattened into dust) would not fit in 3 GiB
+MAX_VERTICES = 250_000
+
 #: share of the time limit kept back for writing the results
 _WRITE_RESERVE = 0.02
 
@@ -47,6 +51,13 @@ def _validate(sheets: list[Sheet], parts: list[Part], options: NestOptions) -> N
     for p in parts:
         if p.quantity < 0:
             raise InputError(f"{p.source}: part {p.name!r} has a negative quantity {p.quantity}")
+        if p.shape.vertex_count > MAX_VERTICES:
+            raise InputError(f"{p.source}: part {p.name!r} has {p.shape.vertex_count:,} vertices; nest takes at "
+                             f"most {MAX_VERTICES:,} per part (simplify the outline, or flatten its curves coarser)")
+    for s in sheets:
+        if s.shape is not None and s.shape.vertex_count > MAX_VERTICES:
+            raise InputError(f"{s.source}: sheet {s.name!r} has {s.shape.vertex_count:,} vertices; nest takes at "
+                             f"most {MAX_VERTICES:,} per sheet")
 
 
 def _setup(sheets: list[Sheet], parts: list[Part], options: NestOptions, budget: Budget):
