@@ -225,6 +225,7 @@ def nest_command(
         raise InputError(f"{p.source}: part {p.name!r} ({b[2] - b[0]:.6g} x {b[3] - b[1]:.6g}, area {p.area:.6g}) "
                          f"is larger than every sheet at its allowed angles")
 
+    io.prepare_writers()  # before the run: what follows a Ctrl+C is only the writing
     stop = _Interrupt()
     with stop, _Display(sys.stderr.isatty()) as display:
         layout = nesting.nest(sheet_objs, part_objs, options, progress=display, stop=stop, started=started)

@@ -31,6 +31,7 @@ __all__ = [
     "read_file",
     "read_parts",
     "read_sheets",
+    "prepare_writers",
     "write_layout",
     "layout_to_json",
     "read_layout_json",
@@ -150,6 +151,18 @@ def read_sheets(path: str | Path, *, units: str | None = None, layer: str | None
     """The sheets of one file, largest first: every closed outer contour, holes as defects."""
     return read_file(path, units=units, layer=layer, svg_dpi=svg_dpi, target_units=target_units, chord=chord,
                      role="sheets").sheets
+
+
+def prepare_writers() -> None:
+    """Import what writing a layout needs (ezdxf among it) now, so that the writing itself is quick.
+
+    ``nest`` calls this before its run: the layout written after a Ctrl+C then
+    takes a fraction of a second, not ezdxf's import on top of it.
+    """
+    import ezdxf  # noqa: F401
+    import ezdxf.math  # noqa: F401
+
+    from . import dxf_write, layout_write, svg_write  # noqa: F401
 
 
 def write_layout(layout, out_dir, *, dxf_explode: bool = False, inputs=()):
