@@ -302,18 +302,19 @@ def faults_markdown(f: dict) -> str:
     d = f["determinism"]
     lines = [f"`python benchmarks/bench_robustness.py --faults` ({time.strftime('%Y-%m-%d')}, 2 cores shared with "
              f"other engineers' jobs). Instance: `{f['instance']}` (shirts: 99 parts; the constructive pass alone "
-             "takes about 6 s here).", "",
+             "takes about 1-2 s here).", "",
              "**Time limit** (INTERFACE.md: within max(1 s, 5 %)): wall clock of the whole `polyplace nest` process, "
              "Python's start included, and the `seconds` it reports:", "",
              "| --time-limit s | wall s | reported s | evaluations | within max(1 s, 5 %) |", "|---:|---:|---:|---:|---|"]
     lines += [f"| {r['limit']:g} | {r['wall']:.2f} | {r['reported']:.2f} | {r['evaluations']} | "
               f"{'yes' if r['within'] else '**no**'} |" for r in tl]
-    lines += ["", "The reported seconds stay within the limit, the constructive pass included (since 9bd2916: a "
-              "limit shorter than the pass ends it, the parts not reached listed as unplaced, hence exit 1 at 2 and "
-              "5 s). The process's wall clock exceeds them by the time before `nest_command` starts its clock "
-              "(Python's start and the imports: 2.2-3 s on this loaded machine), so only limits of about 45 s and "
-              "more end within max(1 s, 5 %) of the wall clock. Counting from the process's start "
-              "(`cli/nest_cmd.nest_command`'s `started`) would close that.", "",
+    within = sum(1 for r in tl if r["within"])
+    worst = max((r["wall"] - r["limit"] for r in tl), default=0.0)
+    lines += ["", f"{within} of {len(tl)} limits end within max(1 s, 5 %) of the process's wall clock; the "
+              f"largest overshoot is {worst:.2f} s. The run's clock starts with the process (`cli/_clock`: the "
+              "kernel's start time of the process, so Python's start and the imports count against the limit; "
+              "before, they ran 2-3 s outside it on a loaded machine), and a limit shorter than the constructive "
+              "pass ends it, the parts not reached listed as unplaced (exit 1).", "",
               f"**Determinism**: {d['runs']} runs of `nest strip:150` on 6 random part types (seed 7, "
               "`--evaluations 400`, `--rotations 8`, `--spacing 1`):", "",
               "| runs | layout.json equal (timing aside) | SVG equal | DXF byte-equal | DXF equal but for ezdxf's stamps |",
@@ -332,13 +333,14 @@ def faults_markdown(f: dict) -> str:
                      f"{'written' if t['layout_written'] else 'none'} | "
                      f"{'–' if t['check_ok'] is None else ('ok' if t['check_ok'] else '**problems**')} | "
                      f"{', '.join(t['temporaries_left']) or 'none'} | {'**yes**' if t['traceback'] else 'no'} |")
-    lines += ["", "A second Ctrl+C is handled by Python between bytecodes: two that arrive during one long C call "
-              "(a solver step) coalesce into one, and the run goes on to write its layout (exit 0/1, the layout "
-              "complete and checked clean); once, the KeyboardInterrupt landed in a weakref callback and was "
-              "printed as 'Exception ignored … Traceback' while the run went on. `cli/nest_cmd._Interrupt`, strict "
-              "xfails `test_a_second_sigint_during_a_long_c_call_still_ends_the_run` and "
-              "`test_a_second_sigint_inside_a_callback_is_not_lost`. In no trial was a file left half-written or a "
-              "temporary left behind."]
+    lines += ["", "Python runs a signal handler between bytecodes, once however many signals arrived: two Ctrl+C "
+              "during one long C call (a solver step) would look like one. `cli/nest_cmd._Interrupt` counts them "
+              "through a wakeup fd, and the second ends the process at once with `os._exit(130)`, which also works "
+              "where an exception could not propagate (a weakref callback): "
+              "`test_a_second_sigint_during_a_long_c_call_still_ends_the_run`, "
+              "`test_a_second_sigint_inside_a_callback_is_not_lost`. A row with exit 0 or 1 after a second Ctrl+C is "
+              "a run that was already writing its layout when the second came (files are moved into place with "
+              "interrupts held) or had ended."]
     lines += ["", "Files are staged and moved into place with interrupts held (`io/layout_write.write_layout`, "
               "since 92a3cdb; before, an interrupt between layout.json and the sheet files left the new layout.json "
               "beside the previous run's sheets): `test_an_interrupt_between_files_leaves_one_runs_set`."]
