@@ -253,3 +253,24 @@ def test_the_working_set_stays_when_it_outgrows_the_cache():
         placed.append(s.placed(a, x, y))
     assert inc.stats["started"] == len(angles)  # each angle's state built once, then extended
     assert inc.cached_bytes() > inc.max_bytes  # over the bound: the working set needs it
+
+
+def test_candidates_at_the_best_x_are_not_all_tested_again_at_every_query():
+    # after the least-x feasible candidate, the old loop tested every other candidate at that x
+    # (within tol) to find a lower one, feasible ones again at every query: a column of circles on a
+    # 1000 mm sheet cost ~1,500 feasibility tests per placement. Now only those below the best are.
+    t = 2 * np.pi * np.arange(10) / 10
+    circle = Shape(np.column_stack([np.cos(t), np.sin(t)]))
+    container = rect(0, 0, 30, 130)
+    tol = Tolerance.for_bounds(container.bounds)
+    inc = IncrementalSolver(tol)
+    placed: list[Shape] = []
+    per_query = []
+    for _ in range(60):
+        before = inc.stats["feasibility_tests"]
+        v = inc.bottom_left(circle, circle, 0.0, container, tuple(placed))
+        full = FixedAngleSolver(ObstacleSet(container, tuple(placed)), tol).bottom_left(circle, 0.0)
+        assert (v.x, v.y) == pytest.approx((full.x, full.y), abs=1e-9)
+        per_query.append(inc.stats["feasibility_tests"] - before)
+        placed.append(circle.placed(0.0, v.x, v.y))
+    assert max(per_query[-20:]) <= 32, per_query  # 24 now; 56 with the old loop
