@@ -61,8 +61,11 @@ def _assert_contacts_hold(part, angle, container, placed, part_in_part, v, tol):
         assert shapely.LineString(seg).distance(shapely.Point(pt)) < 1e3 * tol.position, c
 
 
+@pytest.mark.parametrize("runs_of_edges", [False, True], ids=["dense", "runs-of-edges"])
 @pytest.mark.parametrize("part_in_part", [True, False])
-def test_same_answers_as_the_full_solver(part_in_part):
+def test_same_answers_as_the_full_solver(part_in_part, runs_of_edges, request):
+    if runs_of_edges:  # every obstacle paired by runs of edges, as large part pairs are
+        request.getfixturevalue("chunked")
     parts = [frame(4, 2), rect(0, 0, 2, 2), star(5, 0.6, 1.4), comb(3, 3, 2, 1), l_shape(3, 1), rect(0, 0, 1, 3)] * 3
     container = Shape(rect(0, 0, 16, 9).outer, (rect(7, 3, 9, 5).outer,))
     tol = Tolerance.for_bounds(container.bounds)
@@ -156,18 +159,6 @@ def chunked(monkeypatch):
 
     monkeypatch.setattr(obstacle_pairs, "LARGE_PAIRS", 0)
     monkeypatch.setattr(obstacle_pairs, "BLOCK_PAIRS", 7)  # contacts found in many small blocks too
-
-
-@pytest.mark.parametrize("part_in_part", [True, False])
-def test_runs_of_edges_give_the_full_solvers_answers(chunked, part_in_part):
-    parts = [frame(4, 2), rect(0, 0, 2, 2), star(5, 0.6, 1.4), comb(3, 3, 2, 1), l_shape(3, 1), rect(0, 0, 1, 3)] * 3
-    container = Shape(rect(0, 0, 16, 9).outer, (rect(7, 3, 9, 5).outer,))
-    tol = Tolerance.for_bounds(container.bounds)
-    angles = [0.0, math.pi / 2]
-    a, _, _ = greedy(parts, angles, container, tol, False, part_in_part)
-    b, _, inc = greedy(parts, angles, container, tol, True, part_in_part)
-    assert a == b
-    assert inc.stats["extended"] > 0
 
 
 def test_runs_of_edges_keep_exact_fits(chunked):

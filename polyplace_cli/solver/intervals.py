@@ -205,6 +205,15 @@ def _sides(Q: Parallelograms):
     return a[:, 0, 0], a[:, 0, 1], a[:, 2, 0], a[:, 2, 1], b[:, 0], b[:, 1], b[:, 2], b[:, 3]
 
 
+def _restricted(nx_, ny_, b_lo, b_hi, ci, pi, Dx, Dy, cax, cay):
+    """One strip (sides ``n·u < b_lo`` and ``-n·u < b_hi``) restricted to each pair's contact segment
+    ``u = A + ξ D``: ``(α, β_lo, β_hi)`` with the sides ``α ξ < β_lo`` and ``-α ξ < β_hi``."""
+    nx, ny = nx_[pi], ny_[pi]
+    al = nx * Dx + ny * Dy
+    aA = nx * cax[ci] + ny * cay[ci]
+    return al, b_lo[pi] - aA, b_hi[pi] + aA
+
+
 def _strip(al: np.ndarray, be_lo: np.ndarray, be_hi: np.ndarray):
     """One strip ``al ξ < be_lo`` and ``-al ξ < be_hi`` as a ξ-interval (λ, μ).
 
@@ -244,22 +253,14 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
     # first the strip of the two sides parallel to the obstacle edge (q = 0, 1): most pairs
     # whose boxes meet miss it, and the other strip (q = 2, 3) is computed only for the rest
     Dx, Dy = cdx[ci], cdy[ci]
-    nx, ny = n0x[pi], n0y[pi]
-    al0 = nx * Dx + ny * Dy
-    aA0 = nx * cax[ci] + ny * cay[ci]
-    be0 = b0[pi] - aA0
-    be1 = b1[pi] + aA0
+    al0, be0, be1 = _restricted(n0x, n0y, b0, b1, ci, pi, Dx, Dy, cax, cay)
     lam01, mu01, neg01, never01 = _strip(al0, be0, be1)
     hit = np.maximum(lam01, 0.0) < np.minimum(mu01, 1.0)
     hit &= ~never01
     sel = np.flatnonzero(hit)
     ci, pi = ci[sel], pi[sel]
     Dx, Dy, al0, be0, be1, lam01, mu01, neg01 = (v[sel] for v in (Dx, Dy, al0, be0, be1, lam01, mu01, neg01))
-    nx, ny = n2x[pi], n2y[pi]
-    al2 = nx * Dx + ny * Dy
-    aA2 = nx * cax[ci] + ny * cay[ci]
-    be2 = b2[pi] - aA2
-    be3 = b3[pi] + aA2
+    al2, be2, be3 = _restricted(n2x, n2y, b2, b3, ci, pi, Dx, Dy, cax, cay)
     lam23, mu23, neg23, never = _strip(al2, be2, be3)
     lam = np.maximum(lam01, lam23)
     mu = np.minimum(mu01, mu23)

@@ -124,7 +124,7 @@ class ChunkedObstacle:
     lo: np.ndarray
     hi: np.ndarray
     goff: int = 0
-    _runs: tuple | None = None  # (run-pair boxes lo, hi, part run, obstacle run)
+    _runs: tuple | None = None  # (part run, obstacle run) of each run pair in the tree
     _tree: object = None
     _cols: tuple | None = None
     _ecols: tuple | None = None
@@ -142,9 +142,10 @@ class ChunkedObstacle:
             elo, ehi = _run_bounds(np.minimum(E.start, E.end), np.maximum(E.start, E.end))
             a, b = np.meshgrid(np.arange(len(plo)), np.arange(len(elo)), indexing="ij")
             a, b = a.ravel(), b.ravel()
-            lo, hi = elo[b] - phi[a], ehi[b] - plo[a]
-            self._runs = (lo, hi, a, b)
-            self._tree = shapely.STRtree(_boxes(lo, hi))
+            self._tree = shapely.STRtree(_boxes(elo[b] - phi[a], ehi[b] - plo[a]))
+            self._runs = (a, b)
+            # the obstacle runs' boxes as columns, for the first filter of a query
+            self._ecols = (elo[:, 0].copy(), ehi[:, 0].copy(), elo[:, 1].copy(), ehi[:, 1].copy())
         return self._runs
 
     def _columns(self):
@@ -161,7 +162,7 @@ class ChunkedObstacle:
         P, E = self.part, self.edges
         if len(lo) == 0 or P.count == 0 or E.count == 0:
             return _Z, _Z, concat_parallelograms([])
-        rlo, rhi, ra, rb = self._run_boxes()
+        ra, rb = self._run_boxes()
         ci, ri = self._tree.query(_boxes(lo, hi))
         pxa, pxb, pya, pyb, exa, exb, eya, eyb = self._columns()
         t = self.tol
@@ -174,7 +175,7 @@ class ChunkedObstacle:
         j = (np.repeat(ra[ri], CHUNK) * CHUNK) + np.tile(steps, len(ci))
         ok = j < P.count
         c, b, j = c[ok], b[ok], j[ok]
-        ebx_lo, ebx_hi, eby_lo, eby_hi = self._obstacle_run_columns()
+        ebx_lo, ebx_hi, eby_lo, eby_hi = self._ecols
         ok = ((ebx_lo[b] - pxb[j] <= hix[c]) & (ebx_hi[b] - pxa[j] >= lox[c])
               & (eby_lo[b] - pyb[j] <= hiy[c]) & (eby_hi[b] - pya[j] >= loy[c]))
         c, b, j = c[ok], b[ok], j[ok]
@@ -199,13 +200,6 @@ class ChunkedObstacle:
         keep = found[inverse]
         Q = Parallelograms(Q.j, Q.k + self.goff, Q.a, Q.b, Q.lo, Q.hi)
         return c[keep], row[inverse[keep]], Q
-
-    def _obstacle_run_columns(self):
-        if self._ecols is None:
-            E = self.edges
-            elo, ehi = _run_bounds(np.minimum(E.start, E.end), np.maximum(E.start, E.end))
-            self._ecols = (elo[:, 0].copy(), ehi[:, 0].copy(), elo[:, 1].copy(), ehi[:, 1].copy())
-        return self._ecols
 
 
 def _run_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

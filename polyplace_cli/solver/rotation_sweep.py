@@ -279,6 +279,14 @@ class ContactSweep:
 
     def _pair_blocks(self, pairs: np.ndarray, thetas: np.ndarray) -> np.ndarray:
         """Does pair ``pairs[i]`` block some ξ at ``thetas[i]``? (vectorized over i)"""
+        _, _, _, impossible, low, upp = self._item_sides(pairs, thetas)
+        lam = np.maximum(low.max(axis=1), 0.0)
+        mu = np.minimum(upp.min(axis=1), 1.0)
+        return ~impossible & (lam < mu)
+
+    def _item_sides(self, pairs: np.ndarray, thetas: np.ndarray):
+        """Per (pair, angle) item: ``(a, Dv, sg, impossible, low, upp)``, the sides' lower and
+        upper bounds on ξ (``-inf``/``inf`` where a side does not bound that way)."""
         cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)], axis=-1)  # (n, 3)
         Pv = np.einsum("nqc,nc->nq", self.P[pairs], cs1)
         Qv = np.einsum("nqc,nc->nq", self.Q[pairs], cs1)
@@ -290,9 +298,9 @@ class ContactSweep:
         impossible = (small & (b >= 0)).any(axis=1) | (sg == 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = b / np.where(small, 1.0, a)
-        lam = np.maximum(np.where(~small & (a > 0), ratio, -np.inf).max(axis=1), 0.0)
-        mu = np.minimum(np.where(~small & (a < 0), ratio, np.inf).min(axis=1), 1.0)
-        return ~impossible & (lam < mu)
+        low = np.where(~small & (a > 0), ratio, -np.inf)
+        upp = np.where(~small & (a < 0), ratio, np.inf)
+        return a, Dv, sg, impossible, low, upp
 
     # -- evaluation at one angle -------------------------------------------------
     def evaluate(self, thetas):
@@ -480,19 +488,7 @@ class ContactSweep:
 
     def _evaluate_items(self, pairs: np.ndarray, thetas: np.ndarray):
         """:meth:`evaluate` for single (pair, angle) items: ``(blocking, lam, mu, lkey, ukey)``, each ``(n,)``."""
-        cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)], axis=-1)  # (n, 3)
-        Pv = np.einsum("nqc,nc->nq", self.P[pairs], cs1)
-        Qv = np.einsum("nqc,nc->nq", self.Q[pairs], cs1)
-        Dv = np.einsum("nc,nc->n", self.D[pairs], cs1)
-        sg = np.sign(Dv)
-        a = sg[:, None] * Qv
-        b = self.tau[pairs] - sg[:, None] * Pv
-        small = np.abs(a) <= _A_ZERO * self._scaleQ
-        impossible = (small & (b >= 0)).any(axis=1) | (sg == 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = b / np.where(small, 1.0, a)
-        low = np.where(~small & (a > 0), ratio, -np.inf)
-        upp = np.where(~small & (a < 0), ratio, np.inf)
+        a, Dv, sg, impossible, low, upp = self._item_sides(pairs, thetas)
         qi, qu = low.argmax(axis=1), upp.argmin(axis=1)
         n = np.arange(len(pairs))
         lmax, umin = low[n, qi], upp[n, qu]
