@@ -129,8 +129,9 @@ class Shape:
     def rings(self) -> tuple[np.ndarray, ...]:
         return (self.outer, *self.holes)
 
-    @property
+    @functools.cached_property
     def area(self) -> float:
+        # cached like bounds: progress reports and the search's scores sum it over every placed part
         return signed_area(self.outer) + sum(signed_area(h) for h in self.holes)
 
     @functools.cached_property

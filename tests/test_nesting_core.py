@@ -325,3 +325,59 @@ def test_a_part_of_too_many_vertices_is_refused_naming_its_file():
     dust = part(Shape(np.column_stack([50 + 40 * np.cos(t), 50 + 40 * np.sin(t)])), "dust")
     with pytest.raises(InputError, match=r"dust\.dxf: part 'dust' has 250,001 vertices"):
         nest([Sheet.parse_spec("100x100")], [dust], NestOptions())
+
+
+def _turned(shape: Shape, deg: float) -> Shape:
+    from polyplace_cli.geometry import placement_matrix
+
+    return shape.transformed(placement_matrix(math.radians(deg), 3.0, -7.0, False))
+
+
+def test_a_shape_turned_by_its_symmetry_is_its_own_translate():
+    from polyplace_cli.nesting.congruent import translate_of
+
+    eps = 1e-9
+    rect = Shape.rectangle(0, 0, 6, 2)
+    assert translate_of(rect, _turned(rect, 180), eps)
+    assert not translate_of(rect, _turned(rect, 90), eps)
+    sq = Shape.rectangle(0, 0, 3, 3)
+    assert all(translate_of(sq, _turned(sq, a), eps) for a in (90, 180, 270))
+    L = _l_part(0, 0, "L").shape
+    assert not any(translate_of(L, _turned(L, a), eps) for a in (90, 180, 270))
+    # a disc's polygon drawn from two arcs: one more vertex, on a straight edge, where they join
+    t = 2 * np.pi * np.arange(10) / 10
+    ring = np.column_stack([np.cos(t), np.sin(t)])
+    joined = Shape(np.insert(ring, 1, (ring[0] + ring[1]) / 2, axis=0))
+    assert translate_of(joined, _turned(joined, 180), eps)
+    assert not translate_of(joined, _turned(joined, 90), eps)
+    # ... but a vertex a hair off that edge is a corner: the region differs
+    bent = Shape(np.insert(ring, 1, (ring[0] + ring[1]) / 2 * (1 + 1e-6), axis=0))
+    assert not translate_of(bent, _turned(bent, 180), eps)
+    # holes match in any order; a plate whose holes break the symmetry is not its own translate
+    plate = Shape(rect.outer, (Shape.rectangle(0.5, 0.5, 1.5, 1.5).outer[::-1],
+                               Shape.rectangle(4.5, 0.5, 5.5, 1.5).outer[::-1]))
+    assert translate_of(plate, _turned(plate, 180), eps)
+    lopsided = Shape(rect.outer, (Shape.rectangle(0.5, 0.5, 1.5, 1.5).outer[::-1],))
+    assert not translate_of(lopsided, _turned(lopsided, 180), eps)
+
+
+def test_symmetric_orientations_are_asked_once_and_the_layout_is_the_same(monkeypatch):
+    # rectangles at 4 angles: 180 and 270 repeat 0 and 90, so half the questions; the placements
+    # are those of asking all four (the earlier of two equal candidates was kept anyway)
+    from polyplace_cli.nesting import placer
+
+    parts = [part(Shape.rectangle(0, 0, 7, 3), "a", 9), part(Shape.rectangle(0, 0, 4, 4), "b", 5),
+             part(_l_part(0, 0, "L").shape, "L", 4)]
+    sheet = [Sheet(source=None, kind=SheetKind.RECTANGLE, shape=square(40), name="40x40")]
+    opts = NestOptions(rotations=Rotations.every(4), evaluations=0)
+    fewer = nest(sheet, parts, opts)
+    monkeypatch.setattr(placer, "distinct_orientations", lambda oriented, orientations, eps: list(orientations))
+    every = nest(sheet, parts, opts)
+    assert fewer.evaluations == 9 * 2 + 5 * 1 + 4 * 4  # rectangle 2 angles, square 1, L 4: one question each
+    assert every.evaluations == 18 * 4
+    # the same parts in the same places: what each occupies (a rectangle's reference point moves
+    # when it is turned by 180 degrees, the region it covers does not)
+    assert [p.part.name for p in fewer.placements] == [p.part.name for p in every.placements]
+    for a, b in zip(fewer.placements, every.placements):
+        assert a.placed_shape().bounds == pytest.approx(b.placed_shape().bounds, abs=1e-9)
+    assert_no_overlap(fewer)

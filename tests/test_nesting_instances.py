@@ -36,7 +36,9 @@ def test_the_constructive_pass_matches_the_classical_bottom_left(instances):
     # nfp_blf (Clipper no-fit polygons, same objective) reaches 76.87 % on fu in one pass
     lay = _run(instances, "fu")
     assert lay.utilization() >= 0.7687 - 1e-4
-    assert lay.evaluations == 48  # 12 items x 4 orientations, one question each
+    # 12 items x 4 orientations, one question each, less the 13 that a part's symmetry makes repeat
+    # an earlier orientation (a rectangle turned by 180 degrees is its own translate)
+    assert lay.evaluations == 35
 
 
 @pytest.mark.shared

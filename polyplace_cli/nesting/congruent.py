@@ -15,7 +15,7 @@ import numpy as np
 
 from ..geometry import Shape, rotation_matrix
 
-__all__ = ["Congruence"]
+__all__ = ["Congruence", "translate_of", "distinct_orientations"]
 
 
 class Congruence:
@@ -60,3 +60,87 @@ class Congruence:
     def shift(angle: float, d: np.ndarray) -> np.ndarray:
         """What to subtract from the representative's reference point at ``angle``: ``R(angle) d``."""
         return rotation_matrix(angle) @ d
+
+
+def _ring_match(a: np.ndarray, b: np.ndarray, eps: float) -> bool:
+    """Ring ``b`` is ring ``a``, vertex for vertex from some start, within ``eps`` (same frame)."""
+    if len(a) != len(b):
+        return False
+    for k in np.flatnonzero(np.max(np.abs(b - a[0]), axis=1) <= eps):
+        if np.max(np.abs(np.roll(b, -int(k), axis=0) - a)) <= eps:
+            return True
+    return False
+
+
+#: rings longer than this are compared as drawn, without dropping their straight-through vertices
+CORNERS_UP_TO = 5000
+
+
+def _corners(ring: np.ndarray, eps: float) -> np.ndarray:
+    """``ring`` without the vertices that lie on the segment between their kept neighbours.
+
+    A disc's polygon drawn from two arcs has an extra vertex where they join, on
+    a straight edge: the region is symmetric, its vertex list is not. A vertex
+    is dropped only while every vertex dropped since the last kept one stays
+    within ``eps`` of the chord that replaces them, so the region moves by at
+    most ``eps``.
+    """
+    n = len(ring)
+    if n > CORNERS_UP_TO or n < 4:
+        return ring
+    # start at a vertex that is certainly a corner: the lowest-leftmost is a vertex of the hull
+    s = int(np.lexsort((ring[:, 1], ring[:, 0]))[0])
+    r = np.roll(ring, -s, axis=0)
+    kept = [0]
+    run: list[int] = []  # dropped since the last kept vertex
+    for i in range(1, n):
+        a, c = r[kept[-1]], r[(i + 1) % n]
+        d = c - a
+        ln = float(np.hypot(*d))
+        pts = r[run + [i]]
+        if ln > 0 and np.all(np.abs((pts[:, 0] - a[0]) * d[1] - (pts[:, 1] - a[1]) * d[0]) <= eps * ln):
+            # on the chord's line; and between its ends, so the vertex is not a spike's tip
+            t = ((pts - a) @ d) / (ln * ln)
+            if np.all((t > 0) & (t < 1)):
+                run.append(i)
+                continue
+        kept.append(i)
+        run = []
+    return r[kept] if len(kept) >= 3 else ring
+
+
+def translate_of(a: Shape, b: Shape, eps: float) -> bool:
+    """``b`` is ``a`` moved: the same rings, each from any start vertex, holes in any order.
+
+    A symmetric part turned by its symmetry (a rectangle by 180 degrees, a square
+    or a disc's polygon by 90) is its own translate; the placements of one are
+    those of the other, occupying the same region. Vertices on a straight edge
+    are not compared (``_corners``): the region is what must match.
+    """
+    if len(a.rings) != len(b.rings):
+        return False
+    lo_a, lo_b = a.outer.min(axis=0), b.outer.min(axis=0)
+    if not _ring_match(_corners(a.outer, eps) - lo_a, _corners(b.outer, eps) - lo_b, eps):
+        return False
+    free = [_corners(h, eps) - lo_b for h in b.holes]
+    for h in a.holes:
+        h = _corners(h, eps)
+        hit = next((i for i, g in enumerate(free) if _ring_match(h - lo_a, g, eps)), None)
+        if hit is None:
+            return False
+        free.pop(hit)
+    return True
+
+
+def distinct_orientations(oriented, orientations: list, eps: float) -> list:
+    """``orientations`` without those whose shape (``oriented(o)``) is an earlier one's translate.
+
+    The placer keeps the earlier of two equal candidates, so asking the later
+    one only repeats a query whose answer cannot win.
+    """
+    kept: list = []
+    for o in orientations:
+        s = oriented(o)
+        if not any(translate_of(oriented(k), s, eps) for k in kept):
+            kept.append(o)
+    return kept

@@ -44,6 +44,7 @@ class SheetState:
     bound: float | None = None  # strip only: the far edge no part may pass
     placed: tuple[Placed, ...] = ()
     failed: frozenset = frozenset()  # (type, orientation key) with no place here
+    used: float = 0.0  # the placed parts' area, summed as they were placed (a sum per report was n^2)
 
     def containers(self) -> tuple[Shape, ...]:
         # a strip keeps its one long container whatever its bound: the bound filters candidates
@@ -57,7 +58,7 @@ class SheetState:
         return max((p.far for p in self.placed), default=0.0)
 
     def used_area(self) -> float:
-        return sum(p.shape.area for p in self.placed)
+        return self.used
 
     def sort_key(self) -> tuple[int, int]:
         return (self.kind.index, self.copy)
@@ -95,7 +96,7 @@ class Engine:
         shape = ptype.oriented(o).translated(cand.x, cand.y)
         grown = ptype.grown(o).translated(cand.x, cand.y) if ptype.spacing > 0 else shape
         rec = Placed(item, o, cand.x, cand.y, cand.far, cand.container, shape, grown)
-        return replace(sheet, placed=sheet.placed + (rec,))
+        return replace(sheet, placed=sheet.placed + (rec,), used=sheet.used + shape.area)
 
     def _best_on(self, sheet: SheetState, ptype: PartType, orientations, hard: bool) -> Candidate | None:
         if not sheet.placed:
@@ -182,7 +183,7 @@ class Engine:
             for p in sh.placed:
                 (removed if drop(sh, p) else keep).append(p)
             if len(keep) != len(sh.placed):
-                sh = replace(sh, placed=tuple(keep), failed=frozenset())
+                sh = replace(sh, placed=tuple(keep), used=sum(p.shape.area for p in keep), failed=frozenset())
             if sh.placed:
                 out.append(sh)
         return LayoutState(tuple(out), state.unplaced), removed

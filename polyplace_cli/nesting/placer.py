@@ -30,7 +30,7 @@ from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from ..solver.types import FreeVertex, ObstacleSet
 from .budget import Budget
-from .congruent import Congruence
+from .congruent import Congruence, distinct_orientations
 from .items import Orientation, PartType
 
 __all__ = ["Candidate", "Placer", "strict_enabled"]
@@ -82,6 +82,7 @@ class Placer:
         self._incremental = IncrementalSolver(tol, part_in_part)
         self._congruence = Congruence(tol.position)
         self._boxes: dict = {}  # sheet piece -> _Boxes of its placed parts
+        self._distinct: dict = {}  # (shape, orientations) -> those not a translate of an earlier one
         self._rotation_mod = None
 
     # -- the solver, in one place ------------------------------------------
@@ -127,6 +128,17 @@ class Placer:
             raise Exhausted() from None
 
     # -- queries -------------------------------------------------------------
+    def distinct(self, ptype: PartType, orientations: list[Orientation]) -> list[Orientation]:
+        """``orientations`` less those a symmetry of the part makes repeat an earlier one."""
+        # a translate of another type's shape has the same symmetries: asked once per shape
+        rep, _ = self._congruence.representative(ptype.part.shape)
+        key = (rep, tuple(orientations))
+        got = self._distinct.get(key)
+        if got is None:
+            got = distinct_orientations(ptype.oriented, list(orientations), 1e-3 * self.tol.position)
+            self._distinct[key] = got
+        return got
+
     def obstacles(self, container: Shape, placed: tuple[Shape, ...]) -> ObstacleSet:
         if not self.part_in_part:
             placed = tuple(p.without_holes() if p.holes else p for p in placed)
@@ -155,7 +167,7 @@ class Placer:
                     v = self._rotating(ptype.base(m), obs)
                     if v is not None:
                         found.append(_candidate(ptype, Orientation(float(v.angle), m), v, ci))
-            for o in (orientations if orientations is not None else ptype.orientations):
+            for o in self.distinct(ptype, orientations if orientations is not None else ptype.orientations):
                 self.budget.tick(hard)
                 if solver is None:
                     solver = self._prepare(obs)

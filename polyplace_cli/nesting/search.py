@@ -313,7 +313,9 @@ class Search:
                     break
                 seen.append(it.type)
                 ptype = types[it.type]
-                choices = [(-1, None)] if ptype.continuous else [(k, [o]) for k, o in enumerate(ptype.orientations)]
+                distinct = set(self.engine.placer.distinct(ptype, ptype.orientations))
+                choices = [(-1, None)] if ptype.continuous else [(k, [o]) for k, o in enumerate(ptype.orientations)
+                                                                 if o in distinct]
                 for forced, orients in choices:
                     new = self.engine.insert(state, it, orients, hard=True)
                     if len(new.unplaced) > len(state.unplaced):
@@ -323,7 +325,7 @@ class Search:
                                       if len(sh.placed) > len(before.get(sh.sort_key(), sh).placed)
                                       or sh.sort_key() not in before)
                     rec = sheet.placed[-1]
-                    old = before.get(sheet.sort_key(), replace(sheet, placed=()))
+                    old = before.get(sheet.sort_key(), replace(sheet, placed=(), used=0.0))
                     touch = self._contact(old, rec)
                     if noise:
                         touch *= 1.0 + noise * self.rng.random()
