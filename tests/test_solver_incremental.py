@@ -265,3 +265,32 @@ def test_candidates_at_the_best_x_are_not_all_tested_again_at_every_query():
         per_query.append(inc.stats["feasibility_tests"] - before)
         placed.append(circle.placed(0.0, v.x, v.y))
     assert max(per_query[-20:]) <= 32, per_query  # 24 now; 56 with the old loop
+
+
+def test_the_losing_orientation_keeps_only_the_free_boundary():
+    # discs placed at 0 degrees, the 90-degree query asked too and never chosen: the translations
+    # where a part sits exactly on a placed copy are touched, not covered, by the copy's
+    # parallelograms, so every contact through them kept a zero-length piece right of the answer,
+    # never tested: the 90-degree state's pieces grew with the layout (320 -> 628 from 25 to 75
+    # discs). Its new ends are tested once now, and the count stays flat.
+    t = 2 * np.pi * np.arange(10) / 10
+    circle = Shape(np.column_stack([np.cos(t), np.sin(t)]))
+    container = rect(0, 0, 20, 40)
+    tol = Tolerance.for_bounds(container.bounds)
+    inc = IncrementalSolver(tol)
+    placed: list[Shape] = []
+    angles = (0.0, math.pi / 2)
+    sizes = []
+    for i in range(76):
+        found = [(v.x, v.y, a) for a in angles if (v := inc.bottom_left(circle, circle, a, container, tuple(placed)))]
+        x, y, a = min(found)
+        placed.append(circle.placed(a, x, y))
+        if i % 25 == 0:
+            sizes.append(len(inc._latest[(circle, math.pi / 2, container)].p0))
+        if i % 15 == 0:  # the same answers as the full solver, both orientations
+            for b in angles:
+                full = FixedAngleSolver(ObstacleSet(container, tuple(placed)), tol).bottom_left(circle, b)
+                v = inc.bottom_left(circle, circle, b, container, tuple(placed))
+                assert (v.x, v.y) == pytest.approx((full.x, full.y), abs=1e-9)
+    assert inc.stats["swept"] > 0
+    assert max(sizes[1:]) <= 1.2 * sizes[1], sizes

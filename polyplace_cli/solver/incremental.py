@@ -84,11 +84,13 @@ class _State:
     lab1: np.ndarray  # (N, 3) the other contact at p1
     bad0: np.ndarray  # (N,) p0 known infeasible (forever: feasibility only shrinks)
     bad1: np.ndarray
+    asked: np.ndarray  # (N,) both ends tested once since the piece was made (bottom_left's sweep)
 
     @property
     def nbytes(self) -> int:
         """Bytes of this state's own arrays and lists (the obstacles are shared with its neighbours)."""
         own = sum(a.nbytes for a in (self.p0, self.p1, self.lab, self.lab0, self.lab1, self.bad0, self.bad1,
+                                     self.asked,
                                      self.boxes))
         # the obstacle list and placed tuple (8 bytes a reference each), the objects' headers
         return own + 16 * len(self.obstacles) + OBJECT_BYTES
@@ -126,7 +128,7 @@ class IncrementalSolver:
         self._parts: dict = {}
         self._allowed: dict = {}  # container -> the last feasibility test made on it
         self._eroded_owner = weakref.WeakValueDictionary()
-        self.stats = {"queries": 0, "extended": 0, "started": 0, "feasibility_tests": 0, "evicted": 0}
+        self.stats = {"queries": 0, "extended": 0, "started": 0, "feasibility_tests": 0, "swept": 0, "evicted": 0}
 
     # -- states ------------------------------------------------------------------
     def _part(self, key, part: Shape, angle: float) -> PartEdges:
@@ -148,14 +150,21 @@ class IncrementalSolver:
         plo, phi = P.start.min(axis=0), P.start.max(axis=0)
         return self._counted(make_obstacle(P, E, self.tol.position, b[:2] - phi, b[2:] - plo, goff))
 
+    @staticmethod
+    def _key(base: tuple, placed: tuple, n: int) -> tuple:
+        """The cache key of ``placed[:n]``: its length and its last shape's identity, not every
+        shape's (a tuple of n ids per query made each query cost the layout's size). Two prefixes
+        that share both are told apart by comparing ``placed``, and one replaces the other."""
+        return base + (n, id(placed[n - 1]) if n else 0)
+
     def _state(self, key, part: Shape, angle: float, container: Shape, placed: tuple[Shape, ...]) -> _State:
-        ids = tuple(map(id, placed))
         base = (key, angle, container)  # objects, not ids: the cache keeps them alive
-        got = self._states.get(base + ids)
+        k = self._key(base, placed, len(placed))
+        got = self._states.get(k)
         # tuples of shapes compare by identity (Shape has no __eq__), at C speed
         if got is not None and got.placed == placed:
-            self._states.move_to_end(base + ids)
-            self._used[base + ids] = self.stats["queries"]
+            self._states.move_to_end(k)
+            self._used[k] = self.stats["queries"]
             return got
         # the latest state of this part on this container, if it is a prefix; else the longest cached one
         state = self._latest.get(base)
@@ -164,7 +173,7 @@ class IncrementalSolver:
             state = None
         if state is None:
             for n in range(len(placed) - 1, -1, -1):
-                s = self._states.get(base + ids[:n])
+                s = self._states.get(self._key(base, placed, n))
                 if s is not None and s.placed == placed[:n]:
                     state = s
                     break
@@ -182,7 +191,7 @@ class IncrementalSolver:
         return state
 
     def _remember(self, base, state: _State) -> None:
-        k = base + tuple(map(id, state.placed))
+        k = self._key(base, state.placed, len(state.placed))
         old = self._states.pop(k, None)
         if old is not None:
             self._piece_bytes -= old.nbytes
@@ -231,7 +240,7 @@ class IncrementalSolver:
         z2 = np.zeros((0, 2))
         z5 = np.zeros((0, 3), dtype=np.int64)
         zb = np.zeros(0, dtype=bool)
-        return z2, z2, z5, z5, z5, zb, zb
+        return z2, z2, z5, z5, z5, zb, zb, zb
 
     def _extend(self, P: PartEdges, container: Shape, state: _State, shape: Shape) -> _State:
         last = state.obstacles[-1]
@@ -249,7 +258,7 @@ class IncrementalSolver:
         near &= live
         keep = ~near & live
         parts = [tuple(a[keep] for a in (state.p0, state.p1, state.lab, state.lab0, state.lab1, state.bad0,
-                                         state.bad1))]
+                                         state.bad1, state.asked))]
         idx = np.nonzero(near)[0]
         ci, pi, Q = ob.candidates(lo[idx], hi[idx])
         if len(ci):
@@ -263,13 +272,13 @@ class IncrementalSolver:
             l1 = np.where((F.end1 < 0)[:, None], state.lab1[src], _clip_labels(Q, F, F.end1))
             b0 = np.where(F.end0 < 0, state.bad0[src], False)
             b1 = np.where(F.end1 < 0, state.bad1[src], False)
-            parts.append((n0, n1, state.lab[src], l0, l1, b0, b1))
+            parts.append((n0, n1, state.lab[src], l0, l1, b0, b1, np.zeros(len(src), dtype=bool)))
         elif len(idx):
             parts.append(tuple(a[idx] for a in (state.p0, state.p1, state.lab, state.lab0, state.lab1,
-                                                state.bad0, state.bad1)))
+                                                state.bad0, state.bad1, state.asked)))
         boxes = np.vstack([state.boxes, np.concatenate([ob.lo, ob.hi])[None, :]])
         merged = _State(state.placed + (shape,), rings, state.obstacles + [ob], boxes,
-                        *(np.concatenate([p[i] for p in parts]) for i in range(7)))
+                        *(np.concatenate([p[i] for p in parts]) for i in range(8)))
         # 2. the new obstacle's own contacts, clipped by every parallelogram near them
         los, his = merged.boxes[:, :2], merged.boxes[:, 2:]
         meet = np.all(his >= ob.lo, axis=1) & np.all(los <= ob.hi, axis=1)
@@ -324,7 +333,8 @@ class IncrementalSolver:
                       np.concatenate([state.lab, lab]), np.concatenate([state.lab0, l0]),
                       np.concatenate([state.lab1, l1]),
                       np.concatenate([state.bad0, np.zeros(n, dtype=bool)]),
-                      np.concatenate([state.bad1, np.zeros(n, dtype=bool)]))
+                      np.concatenate([state.bad1, np.zeros(n, dtype=bool)]),
+                      np.concatenate([state.asked, np.zeros(n, dtype=bool)]))
 
     @staticmethod
     def _owner(state: _State, g: int):
@@ -370,6 +380,36 @@ class IncrementalSolver:
         self._allowed[container] = got
         return got
 
+    def _sweep_new(self, part: Shape, angle: float, state: _State, ends: np.ndarray,
+                   allowed: AllowedRegion) -> None:
+        """Test the ends of the pieces made since the last query, once, and mark the infeasible.
+
+        The bottom-left search tests ends in x order up to the answer; an end right
+        of it is tested only when the layout reaches it. Most of those ends are
+        infeasible where nothing crosses to clip them: where the part would sit
+        exactly on a placed copy of itself, the copy's own parallelograms only
+        touch that translation (no boundary crosses another when two shapes
+        coincide), and each contact through it keeps a zero-length piece there,
+        ten per placed disc. Kept, they made the pieces, and each query's sort,
+        grow with the layout's width (8,000 of 13,000 pieces after 800 discs,
+        6 of them feasible); tested once, the dead are dropped at the next
+        extension. The marks are the same the search would make later
+        (feasibility only shrinks), so answers do not change; asking the points
+        alone kept a third more pieces and was slower.
+        """
+        new = np.flatnonzero(~state.asked & ~(state.bad0 & state.bad1))
+        if len(new) == 0:
+            return
+        n = len(state.p0)
+        ask = np.concatenate([new[~state.bad0[new]], n + new[~state.bad1[new]]])
+        if len(ask):
+            ok = allowed.contains(part, angle, ends[ask])
+            self.stats["swept"] += len(ask)
+            no = ask[~ok]
+            state.bad0[no[no < n]] = True
+            state.bad1[no[no >= n] - n] = True
+        state.asked[new] = True
+
     def bottom_left(self, key, part: Shape, angle: float, container: Shape,
                     placed: tuple[Shape, ...], allowed: AllowedRegion | None = None) -> FreeVertex | None:
         """The feasible free double contact of least x, then least y, of ``part``'s reference point."""
@@ -380,16 +420,24 @@ class IncrementalSolver:
         if np.any(wlo > whi):
             return None
         ends = np.concatenate([state.p0, state.p1])
+        n = len(state.p0)
+        # an end outside the window puts the part's box past the container's by more than the slack,
+        # past the overlap allowance: infeasible, forever. Marked so, the pieces it ends are dropped
+        # once their other end fails too (a contact across the window's edge, left live because its
+        # outer end was never asked, kept 20 pieces per placed part at the orientation that lost)
+        win = ((ends[:, 0] >= wlo[0]) & (ends[:, 0] <= whi[0])) & ((ends[:, 1] >= wlo[1]) & (ends[:, 1] <= whi[1]))
+        state.bad0 |= ~win[:n]
+        state.bad1 |= ~win[n:]
+        if allowed is None:
+            allowed = self.allowed(container, tuple(placed))
+        self._sweep_new(part, angle, state, ends, allowed)
         bad = np.concatenate([state.bad0, state.bad1])
-        inside = np.all(ends >= wlo, axis=1) & np.all(ends <= whi, axis=1) & ~bad
+        inside = ~bad
         cand = np.nonzero(inside)[0]
         if len(cand) == 0:
             return None
         order = cand[np.lexsort((ends[cand, 1], ends[cand, 0]))]
-        if allowed is None:
-            allowed = self.allowed(container, tuple(placed))
         tol = self.tol.position
-        n = len(state.p0)
         best = None
         i = 0
         chunk = 8
