@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 from ..geometry import Shape
 from .items import Item, Orientation, PartType
 from .placer import Candidate, Placer
+from .prefix import Prefix
 from .sheets import SheetKindSlot, Stock
 
 __all__ = ["Placed", "SheetState", "LayoutState", "Engine"]
@@ -42,9 +43,25 @@ class SheetState:
     kind: SheetKindSlot
     copy: int  # 1-based among the copies of its kind
     bound: float | None = None  # strip only: the far edge no part may pass
-    placed: tuple[Placed, ...] = ()
+    # the placed parts, and their grown shapes (what the solver is asked against), sharing storage
+    # with the snapshots before them (nesting/prefix.py)
+    placed: Prefix = field(default_factory=Prefix)
+    shapes: Prefix = field(default_factory=Prefix)
     failed: frozenset = frozenset()  # (type, orientation key) with no place here
-    used: float = 0.0  # the placed parts' area, summed as they were placed (a sum per report was n^2)
+    # kept as parts are placed: summing them at every report and score cost n^2 over a run
+    used: float = 0.0  # the placed parts' area
+    reach: float | None = None  # the placed parts' greatest far edge
+
+    def with_placed(self, placed) -> "SheetState":
+        """This sheet holding ``placed`` (fewer parts, or none), the sums taken again."""
+        placed = list(placed)
+        return replace(self, placed=Prefix(placed), shapes=Prefix(p.grown for p in placed),
+                       used=sum(p.shape.area for p in placed), reach=max((p.far for p in placed), default=None))
+
+    def plus(self, rec: "Placed") -> "SheetState":
+        return replace(self, placed=self.placed.plus(rec), shapes=self.shapes.plus(rec.grown),
+                       used=self.used + rec.shape.area,
+                       reach=rec.far if self.reach is None else max(self.reach, rec.far))
 
     def containers(self) -> tuple[Shape, ...]:
         # a strip keeps its one long container whatever its bound: the bound filters candidates
@@ -55,7 +72,7 @@ class SheetState:
         return self.bound if self.kind.is_strip else None
 
     def far(self) -> float:
-        return max((p.far for p in self.placed), default=0.0)
+        return 0.0 if self.reach is None else self.reach
 
     def used_area(self) -> float:
         return self.used
@@ -67,7 +84,7 @@ class SheetState:
 @dataclass(frozen=True, eq=False)
 class LayoutState:
     sheets: tuple[SheetState, ...] = ()
-    unplaced: tuple[tuple[Item, str], ...] = ()
+    unplaced: Prefix = field(default_factory=Prefix)  # (item, why), shared like SheetState.placed
 
     def placed_count(self) -> int:
         return sum(len(s.placed) for s in self.sheets)
@@ -96,7 +113,7 @@ class Engine:
         shape = ptype.oriented(o).translated(cand.x, cand.y)
         grown = ptype.grown(o).translated(cand.x, cand.y) if ptype.spacing > 0 else shape
         rec = Placed(item, o, cand.x, cand.y, cand.far, cand.container, shape, grown)
-        return replace(sheet, placed=sheet.placed + (rec,), used=sheet.used + shape.area)
+        return sheet.plus(rec)
 
     def _best_on(self, sheet: SheetState, ptype: PartType, orientations, hard: bool) -> Candidate | None:
         if not sheet.placed:
@@ -106,7 +123,7 @@ class Engine:
                                                     sheet.max_far())
             return self._empty[key]
         return self.placer.best(ptype, orientations, sheet.containers(),
-                                tuple(p.grown for p in sheet.placed), hard, sheet.max_far())
+                                sheet.shapes.tuple(), hard, sheet.max_far())
 
     def insert(self, state: LayoutState, item: Item, orientations: list[Orientation] | None = None,
                hard: bool = True, open_sheets: bool = True, bound: float | None = None) -> LayoutState:
@@ -138,7 +155,7 @@ class Engine:
                 sheets.sort(key=SheetState.sort_key)
                 return replace(state, sheets=tuple(sheets))
         reason = self.reason(item, orientations, len(sheets), open_sheets, hard)
-        return LayoutState(tuple(sheets), state.unplaced + ((item, reason),))
+        return LayoutState(tuple(sheets), state.unplaced.plus((item, reason)))
 
     def reason(self, item: Item, orientations, sheets_open: int, open_sheets: bool, hard: bool) -> str:
         ptype = self.types[item.type]
@@ -183,7 +200,7 @@ class Engine:
             for p in sh.placed:
                 (removed if drop(sh, p) else keep).append(p)
             if len(keep) != len(sh.placed):
-                sh = replace(sh, placed=tuple(keep), used=sum(p.shape.area for p in keep), failed=frozenset())
+                sh = replace(sh.with_placed(keep), failed=frozenset())
             if sh.placed:
                 out.append(sh)
         return LayoutState(tuple(out), state.unplaced), removed

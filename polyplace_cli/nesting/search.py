@@ -35,6 +35,7 @@ from typing import Callable
 from .budget import Budget, Exhausted
 from .construct import Engine, LayoutState
 from .items import Item
+from .prefix import Prefix
 
 __all__ = ["Progress", "Search", "score"]
 
@@ -325,7 +326,7 @@ class Search:
                                       if len(sh.placed) > len(before.get(sh.sort_key(), sh).placed)
                                       or sh.sort_key() not in before)
                     rec = sheet.placed[-1]
-                    old = before.get(sheet.sort_key(), replace(sheet, placed=(), used=0.0))
+                    old = before.get(sheet.sort_key(), sheet.with_placed(()))
                     touch = self._contact(old, rec)
                     if noise:
                         touch *= 1.0 + noise * self.rng.random()
@@ -352,7 +353,7 @@ class Search:
             done = {p.item for s in state.sheets for p in s.placed} | {it for it, _ in state.unplaced}
             why = self.budget.why()
             rest = tuple((it, why) for it, _ in genome if it not in done)
-            self.best = LayoutState(state.sheets, state.unplaced + rest)
+            self.best = LayoutState(state.sheets, Prefix((*state.unplaced, *rest)))
             return self.best
         self.best, self.best_score = trace.final, score(trace.final, self.strip)
         self._report("search", self.best, improved=True)
