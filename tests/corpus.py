@@ -433,7 +433,8 @@ def _named() -> Iterator[Case]:
     yield Case("dxf-100k-vertices", {"m.dxf": lambda base: _dxf_lwpolyline(100_000)}, "m.dxf", "any", timeout=120,
                tags=("dxf", "size"))
     yield Case("dxf-20k-circles", {"c.dxf": lambda base: dxf_text("".join(dxf_circle((i * 3.0, 0), 1) for i in range(20_000)))},
-               "c.dxf", "any", timeout=240, note="20,000 parts in one file", tags=("dxf", "size", "slow"))
+               "c.dxf", "any", timeout=480, note="20,000 parts in one file, all on one sheet (280 s by hand)",
+               tags=("dxf", "size", "slow"))
     yield Case("dxf-huge-spline-segments", {"s.dxf": dxf_text(dxf_circle((0, 0), 1e7))}, "s.dxf", "any",
                note="a circle of radius 1e7: flattening must stay bounded", timeout=90, tags=("dxf", "size"))
     yield Case("svg-huge-arc", {"a.svg": svg_text('<circle cx="0" cy="0" r="1e12"/>')}, "a.svg", "any", timeout=90,

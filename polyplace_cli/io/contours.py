@@ -228,10 +228,13 @@ class _Assembler(ChainReader):
         if self.role == "parts":
             rings = self._drop_frame(rings)
         regions = []
+        children: dict = {}  # parent -> its holes in ring order (a scan per ring was n^2: 20 s for 20,000 discs)
+        for h in rings:
+            children.setdefault(h.parent, []).append(h)
         for i, r in enumerate(rings):
             if r.depth % 2:
                 continue
-            holes = [h for h in rings if h.parent == i]
+            holes = children.get(i, [])
             shell = r.poly
             if holes:
                 shell = shell.difference(shapely.union_all([h.poly for h in holes]))
