@@ -78,12 +78,14 @@ def _wait_for_search(proc: subprocess.Popen, seconds: float) -> None:
 
 
 @pytest.mark.slow
-def test_sigint_writes_the_best_complete_layout_and_says_so(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_sigint_writes_the_best_complete_layout_and_says_so(tmp_path, sig):
+    # Ctrl+C, or a scheduler's or CI runner's SIGTERM: the same stop, the same complete output
     out = tmp_path / "out"
     proc = _popen(["nest", *_instance(tmp_path), "--time-limit", "600", "--out", str(out), "--json"])
     _wait_for_search(proc, 10.0)
     t0 = time.monotonic()
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     stdout, stderr = proc.communicate(timeout=120)
     stopped_in = time.monotonic() - t0
     summary = json.loads(stdout)

@@ -294,3 +294,38 @@ def test_the_losing_orientation_keeps_only_the_free_boundary():
                 assert (v.x, v.y) == pytest.approx((full.x, full.y), abs=1e-9)
     assert inc.stats["swept"] > 0
     assert max(sizes[1:]) <= 1.2 * sizes[1], sizes
+
+
+@pytest.mark.parametrize("block", [250_000, 200], ids=["one call", "calls of 200 pairs"])
+def test_obstacles_made_together_are_the_ones_made_one_by_one(monkeypatch, block):
+    # _build makes a full sheet's obstacles in a few calls (obstacle_pairs.make_obstacles); they
+    # must be bit for bit those of one make_obstacle call each, large pairs (runs of edges) included
+    from polyplace_cli.solver import incremental, obstacle_pairs
+
+    monkeypatch.setattr(obstacle_pairs, "BLOCK_PAIRS", block)
+    tol = 1e-9 * 100
+    part = star(5, 0.6, 1.4)
+    P = part_edges(part, 0.7, tol)
+    t = np.linspace(0, 2 * np.pi, 6000, endpoint=False)
+    big = Shape(np.column_stack([30 + 9 * np.cos(t), 30 + 9 * np.sin(t)]))  # 10 x 6,000 pairs: chunked
+    shapes = [star(4 + i % 4, 0.5, 1.0 + 0.1 * i, cx=3.0 * i, cy=i % 3) for i in range(12)]
+    shapes[5:5] = [big, frame(6, 4).translated(50, 0)]
+    Es, los, his, goff, rings = [], [], [], 7, 1
+    for s in shapes:
+        Es.append(incremental._edges_of(s, tol, True, len(s.rings), rings))
+        rings += len(s.rings)
+        b = np.asarray(s.bounds)
+        los.append(b[:2] - P.start.max(axis=0))
+        his.append(b[2:] - P.start.min(axis=0))
+    together = obstacle_pairs.make_obstacles(P, Es, tol, los, his, goff)
+    alone, g = [], goff
+    for E, lo, hi in zip(Es, los, his):
+        alone.append(obstacle_pairs.make_obstacle(P, E, tol, lo, hi, g))
+        g += E.count
+    assert [type(o) for o in together] == [type(o) for o in alone]
+    assert isinstance(together[5], obstacle_pairs.ChunkedObstacle)
+    for a, b in zip(together, alone):
+        assert a.goff == b.goff and np.array_equal(a.lo, b.lo) and np.array_equal(a.hi, b.hi)
+        if isinstance(a, obstacle_pairs.DenseObstacle):
+            for f in ("j", "k", "a", "b", "lo", "hi"):
+                assert np.array_equal(getattr(a.para, f), getattr(b.para, f)), f

@@ -36,7 +36,7 @@ from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, pa
 from .feasibility import AllowedRegion
 from .fixed import WINDOW_SLACK
 from .intervals import Parallelograms, candidate_pairs, free_intervals, next_in_ring
-from .obstacle_pairs import DenseObstacle, concat_parallelograms, contacts_in_blocks, make_obstacle
+from .obstacle_pairs import DenseObstacle, concat_parallelograms, contacts_in_blocks, make_obstacle, make_obstacles
 from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 
 __all__ = ["IncrementalSolver"]
@@ -53,8 +53,28 @@ RECENT = 256
 REBUILD_LAG = 24
 
 
+#: per shape (by identity, while it lives): its obstacle edges, rings numbered from 0
+_EDGES: "weakref.WeakKeyDictionary[Shape, dict]" = weakref.WeakKeyDictionary()
+
+
 def _edges_of(shape: Shape, eps: float, reverse: bool, rings: int, ring0: int) -> ObstacleEdges:
-    parts = [(_ring_edges(r, eps, reverse), ring0 + i) for i, r in enumerate(shape.rings[:rings])]
+    """The obstacle edges of ``shape``'s first ``rings`` rings, numbered from ``ring0``.
+
+    Made once per shape and reused with the ring numbers moved: a part type asked on a sheet
+    for the first time builds its state against every part there, and the same placed parts
+    are met by every type (100 types on 70 sheets: a seventh of a 1,000-part run went here)."""
+    per = _EDGES.get(shape)
+    if per is None:
+        per = _EDGES[shape] = {}
+    key = (eps, reverse, rings)
+    E = per.get(key)
+    if E is None:
+        E = per[key] = _local_edges(shape, eps, reverse, rings)
+    return ObstacleEdges(E.start, E.end, E.prev, E.ring + ring0, E.index, E.start_index, E.end_index)
+
+
+def _local_edges(shape: Shape, eps: float, reverse: bool, rings: int) -> ObstacleEdges:
+    parts = [(_ring_edges(r, eps, reverse), i) for i, r in enumerate(shape.rings[:rings])]
     parts = [(g, r) for g, r in parts if g is not None]
     if not parts:
         z = np.zeros((0, 2))
@@ -226,10 +246,17 @@ class IncrementalSolver:
         """The state for ``placed`` from nothing, in one vectorized pass."""
         obs = [self._obstacle(P, container, False, 0, 0)]
         rings = len(container.rings)
+        eps = self.tol.position
+        plo, phi = P.start.min(axis=0), P.start.max(axis=0)
+        Es, los, his = [], [], []
         for shp in placed:
-            last = obs[-1]
-            obs.append(self._obstacle(P, shp, True, rings, last.goff + last.edges.count))
-            rings += len(shp.rings) if self.part_in_part else 1
+            n = len(shp.rings) if self.part_in_part else 1
+            Es.append(_edges_of(shp, eps, True, n, rings))
+            b = np.asarray(shp.bounds)
+            los.append(b[:2] - phi)
+            his.append(b[2:] - plo)
+            rings += n
+        obs += [self._counted(o) for o in make_obstacles(P, Es, eps, los, his, obs[0].goff + obs[0].edges.count)]
         state = _State(tuple(placed), rings, obs, _boxes_of(obs), *self._empty())
         edges = ObstacleEdges(*(np.concatenate([getattr(o.edges, f) for o in obs]) for f in
                                 ("start", "end", "prev", "ring", "index", "start_index", "end_index")))

@@ -33,8 +33,8 @@ import shapely
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, contact_segments
 from .intervals import Parallelograms, parallelograms
 
-__all__ = ["DenseObstacle", "ChunkedObstacle", "make_obstacle", "contacts_in_blocks", "concat_parallelograms",
-           "LARGE_PAIRS", "CHUNK"]
+__all__ = ["DenseObstacle", "ChunkedObstacle", "make_obstacle", "make_obstacles", "contacts_in_blocks",
+           "concat_parallelograms", "LARGE_PAIRS", "CHUNK"]
 
 #: a part and an obstacle with more edge pairs than this are paired by runs of edges
 LARGE_PAIRS = 50_000
@@ -215,6 +215,49 @@ def make_obstacle(P: PartEdges, E: ObstacleEdges, tol: float, lo: np.ndarray, hi
         return ChunkedObstacle(E, P, tol, lo, hi, goff)
     Q = parallelograms(P, E, tol)
     return DenseObstacle(E, Parallelograms(Q.j, Q.k + goff, Q.a, Q.b, Q.lo, Q.hi), lo, hi, goff)
+
+
+def make_obstacles(P: PartEdges, Es: list[ObstacleEdges], tol: float, los: list, his: list,
+                   goff: int) -> list:
+    """``make_obstacle`` for consecutive obstacles (edges numbered from ``goff`` on, in order).
+
+    The same obstacles, bit for bit: the small ones' parallelograms are made in
+    a few calls over their edges together (every value depends on its pair
+    only, and a stable sort by obstacle keeps each one's pairs in their order),
+    not in a call each: a part type's state built against a full sheet made
+    hundreds of calls on a few dozen pairs each.
+    """
+    out: list = []
+    offs = np.concatenate([[0], np.cumsum([e.count for e in Es])]).astype(np.int64) + goff
+    i = 0
+    while i < len(Es):
+        if P.count * Es[i].count > LARGE_PAIRS:
+            out.append(make_obstacle(P, Es[i], tol, los[i], his[i], int(offs[i])))
+            i += 1
+            continue
+        j, pairs = i, 0
+        while j < len(Es) and P.count * Es[j].count <= LARGE_PAIRS and (
+                j == i or pairs + P.count * Es[j].count <= BLOCK_PAIRS):
+            pairs += P.count * Es[j].count
+            j += 1
+        if j - i == 1:
+            out.append(make_obstacle(P, Es[i], tol, los[i], his[i], int(offs[i])))
+            i = j
+            continue
+        E = ObstacleEdges(*(np.concatenate([getattr(e, f) for e in Es[i:j]]) for f in
+                            ("start", "end", "prev", "ring", "index", "start_index", "end_index")))
+        Q = parallelograms(P, E, tol)
+        k = Q.k + offs[i]  # global edge numbers
+        which = np.searchsorted(offs[i:j + 1], k, side="right") - 1
+        order = np.argsort(which, kind="stable")
+        j_, k_, a_, b_, lo_, hi_ = Q.j[order], k[order], Q.a[order], Q.b[order], Q.lo[order], Q.hi[order]
+        cut = np.searchsorted(which[order], np.arange(j - i + 1))
+        for t in range(j - i):
+            r = slice(cut[t], cut[t + 1])
+            out.append(DenseObstacle(Es[i + t], Parallelograms(j_[r], k_[r], a_[r], b_[r], lo_[r], hi_[r]),
+                                     los[i + t], his[i + t], int(offs[i + t])))
+        i = j
+    return out
 
 
 def contacts_in_blocks(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
