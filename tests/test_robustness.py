@@ -58,7 +58,7 @@ def _case_params():
 @pytest.mark.slow
 @pytest.mark.parametrize("case,commands", _case_params())
 def test_bad_input_through_the_cli(case, commands, tmp_path):
-    records = corpus.run_case(case, tmp_path, commands=commands, mem_mb=3072)
+    records = corpus.run_case(case, tmp_path, commands=commands, mem_mb=3072, check=True)
     bad = [f"{r['command']}: {r['verdict']} (exit {r['exit']}): {r['detail']}" for r in records
            if r["verdict"] in corpus.BAD]
     assert not bad, "\n".join(bad)

@@ -329,3 +329,22 @@ def test_obstacles_made_together_are_the_ones_made_one_by_one(monkeypatch, block
         if isinstance(a, obstacle_pairs.DenseObstacle):
             for f in ("j", "k", "a", "b", "lo", "hi"):
                 assert np.array_equal(getattr(a.para, f), getattr(b.para, f)), f
+
+
+def test_a_nearly_flat_bottom_does_not_put_the_part_through_the_sheets_corner():
+    # corpus mut-hook-3: a part whose bottom edge rises 5e-6 over 60 mm; at the sheet's corner no
+    # boundary crosses another, the eroded test let the part 5e-6 below the sheet, 2.5e-6 thick
+    # outside it, and `polyplace check` refused the layout. Both solvers answer by the checker's rule.
+    import shapely
+
+    part = Shape(np.array([(0, 0), (60, 5e-6), (60, 40), (0, 40)], float))
+    container = rect(0, 0, 1000, 1000)
+    tol = Tolerance.for_bounds(container.bounds)
+    inc = IncrementalSolver(tol)
+    for v in (inc.bottom_left(part, part, 0.0, container, ()),
+              FixedAngleSolver(ObstacleSet(container, ()), tol).bottom_left(part, 0.0)):
+        placed = part.placed(0.0, v.x, v.y).to_shapely()
+        outside = placed.difference(container.to_shapely())
+        depth = 0.0 if outside.is_empty else 2 * outside.area / outside.length
+        assert depth <= tol.position, (v.x, v.y, depth)
+        assert v.y == pytest.approx(0.0, abs=2 * tol.position) and v.x == pytest.approx(0.0, abs=2 * tol.position)

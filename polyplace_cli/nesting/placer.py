@@ -25,6 +25,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
@@ -216,17 +217,32 @@ class Placer:
     def problem(self, shape: Shape, container: Shape, placed: tuple[Shape, ...]) -> str | None:
         """Why ``shape`` is not a valid placement (an overlap deeper than the tolerance), or None."""
         p = shape.to_shapely()
-        # an overlap thinner than the tolerance along the whole outline counts as touching
-        limit = self.tol.area(p.length)
-        out = p.difference(container.to_shapely()).area
-        if out > limit:
-            return f"placement leaves the sheet by area {out:.3g} (tolerance {limit:.3g}) at {shape.bounds}"
+        # the checker's rule (ALGORITHM.md §7, checking/kernel.py): an overlap, or the part beyond
+        # the sheet, is a problem when a piece of it is thicker (2 area / perimeter) than the
+        # tolerance. The total area against tolerance x outline let a sliver 2.5e-6 thick under a
+        # 60 mm part through, which `polyplace check` then refused (corpus: mut-hook-3)
+        tol = self.tol.position
+        out = _depth(p.difference(container.to_shapely()))
+        if out > tol:
+            return f"placement leaves the sheet by depth {out:.3g} (tolerance {tol:.3g}) at {shape.bounds}"
         for q in self._meeting(container, placed, shape.bounds):
             qs = (q.without_holes() if not self.part_in_part else q).to_shapely()
-            a = p.intersection(qs).area
-            if a > limit:
-                return f"placement overlaps a placed part by area {a:.3g} (tolerance {limit:.3g}) at {shape.bounds}"
+            d = _depth(p.intersection(qs))
+            if d > tol:
+                return f"placement overlaps a placed part by depth {d:.3g} (tolerance {tol:.3g}) at {shape.bounds}"
         return None
+
+
+def _depth(g) -> float:
+    """The thickness of a region: the largest ``2 area / perimeter`` of its polygon pieces."""
+    if g.is_empty:
+        return 0.0
+    parts = shapely.get_parts(g)
+    parts = parts[shapely.get_type_id(parts) == 3]
+    if len(parts) == 0:
+        return 0.0
+    per = shapely.length(parts)
+    return float(np.max(np.where(per > 0, 2.0 * shapely.area(parts) / np.where(per > 0, per, 1.0), 0.0)))
 
 
 class _Boxes:

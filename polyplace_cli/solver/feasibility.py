@@ -14,6 +14,18 @@ placed part vanished and a copy was placed on top of it; kept as the
 regression case ``test_touching_placed_parts_keep_their_footprint``). Eroding
 one valid polygon at a time is robust, and an STRtree query tests many
 placements at once.
+
+A test has two stages. The eroded pieces reject fast what reaches deeper
+than the allowance. What passes and comes within the allowance of a piece is
+then measured against the piece itself by the checker's rule (ALGORITHM.md
+§7, checking/kernel.py): the overlap, or the part beyond the sheet, is
+touching only when no piece of it is thicker (2 area / perimeter) than the
+tolerance. Without it, a part whose bottom edge rises 5e-6 over 60 mm was
+placed through the sheet's corner, 2.5e-6 thick outside it, and a
+100,000-vertex disc 1.75e-6 past the sheet's edge: layouts that `polyplace
+check` refused (corpus: mut-hook-3, dxf-100k-vertices). ``exact=False``
+skips the second stage where only a rejection is used (a rejection by the
+first stage is one by both).
 """
 
 from __future__ import annotations
@@ -30,6 +42,9 @@ __all__ = ["AllowedRegion", "OVERLAP_ALLOWANCE"]
 
 #: how many position tolerances an overlap may reach and still be touching
 OVERLAP_ALLOWANCE = 4.0
+
+#: placed copies of the part made at once by a test, counted in vertices
+_VERTICES_AT_ONCE = 200_000
 
 
 #: per placed shape (by identity, while it lives): its eroded material
@@ -68,9 +83,9 @@ class AllowedRegion:
                 [c.outer[::-1]])
             pieces.append(frame)
             pieces.extend(shapely.Polygon(h) for h in c.holes)
-        eroded = [e for e in (_erode(g, d) for g in pieces) if not e.is_empty]
-        eroded.extend(self._eroded_placed(obstacles.placed))
-        self._levels = _push((), eroded)
+        pairs = [(e, g) for e, g in ((_erode(g, d), g) for g in pieces) if not e.is_empty]
+        pairs.extend(self._eroded_placed(obstacles.placed))
+        self._levels = _push((), pairs)
 
     def _eroded_placed(self, placed) -> list:
         d = OVERLAP_ALLOWANCE * self.tol.position
@@ -79,8 +94,9 @@ class AllowedRegion:
         for p in placed:
             per = _ERODED.setdefault(p, {})
             if key not in per:
-                per[key] = _erode(p.to_shapely() if self.obstacles.part_in_part else shapely.Polygon(p.outer), d)
-            if not per[key].is_empty:
+                raw = p.to_shapely() if self.obstacles.part_in_part else shapely.Polygon(p.outer)
+                per[key] = (_erode(raw, d), raw)
+            if not per[key][0].is_empty:
                 out.append(per[key])
         return out
 
@@ -92,19 +108,53 @@ class AllowedRegion:
 
     @property
     def pieces(self) -> list:
-        return [g for level, _ in self._levels for g in level]
+        return [e for level, _, _ in self._levels for e, _ in level]
 
-    def contains(self, part: Shape, angle: float, us: np.ndarray) -> np.ndarray:
-        """For each translation ``u`` (rows of ``us``): does the placed part avoid every forbidden piece?"""
+    def contains(self, part: Shape, angle: float, us: np.ndarray, exact: bool = True) -> np.ndarray:
+        """For each translation ``u`` (rows of ``us``): does the placed part avoid every forbidden
+        piece (touching it at most, by the checker's rule)?"""
         us = np.atleast_2d(np.asarray(us, dtype=float))
         if len(us) == 0:
             return np.zeros(0, dtype=bool)
+        step = max(1, _VERTICES_AT_ONCE // max(1, sum(len(r) for r in part.rings)))
+        if len(us) > step:  # the placed copies' vertices bound the memory of one call
+            return np.concatenate([self.contains(part, angle, us[i:i + step], exact)
+                                   for i in range(0, len(us), step)])
         polys = self.placed(part, angle, us)
         ok = np.ones(len(us), dtype=bool)
-        for _, tree in self._levels:
+        for _, tree, _ in self._levels:
             hit, _ = tree.query(polys, predicate="intersects")
             ok[hit] = False
+        if exact and ok.any():
+            idx = np.flatnonzero(ok)
+            reach = 1.01 * OVERLAP_ALLOWANCE * self.tol.position
+            for level, tree, raw in self._levels:
+                qi, ti = tree.query(polys[idx], predicate="dwithin", distance=reach)
+                if len(qi):
+                    thick = _depths(shapely.intersection(polys[idx[qi]], raw[ti])) > self.tol.position
+                    ok[idx[qi[thick]]] = False
         return ok
+
+    def settle(self, part: Shape, angle: float, u) -> tuple[float, float] | None:
+        """``u`` if the part is feasible there by the checker's rule, else the nearest of a few
+        translations up and right of it by 1 to 8 tolerances that is, else None.
+
+        A vertex where a finely flattened curve meets an edge nearly tangent lies a tolerance or
+        two inside the edge (crossings shallower than the tolerance do not block, so that exact
+        fits are found): the free space is there a hair farther. Settling moves the part out by
+        as little, as the README says of exact fits (they come out fattened by the tolerance).
+        """
+        u = np.asarray(u, dtype=float)
+        if self.contains(part, angle, u[None, :])[0]:
+            return float(u[0]), float(u[1])
+        t = self.tol.position
+        steps = np.array([(dx, dy) for k in (1, 2, 4, 8) for dx, dy in ((0, k), (k, 0), (k, k))], float) * t
+        ok = self.contains(part, angle, u + steps)
+        hit = np.flatnonzero(ok)
+        if len(hit) == 0:
+            return None
+        v = u + steps[hit[0]]
+        return float(v[0]), float(v[1])
 
     @staticmethod
     def placed(part: Shape, angle: float, us: np.ndarray):
@@ -118,13 +168,29 @@ class AllowedRegion:
 
 
 def _push(levels: tuple, pieces: list) -> tuple:
-    """``levels`` (each a (pieces, tree) pair, sizes decreasing) with ``pieces`` added, merging
-    the smaller levels into one while the new one is at least as large (a binary counter)."""
+    """``levels`` (each (pieces, tree of the eroded, the uneroded as an array), sizes decreasing)
+    with ``pieces`` ((eroded, uneroded) pairs) added, merging the smaller levels into one while
+    the new one is at least as large (a binary counter)."""
     if not pieces:
         return levels
     levels = list(levels)
     new = tuple(pieces)
     while levels and len(levels[-1][0]) <= len(new):
         new = levels.pop()[0] + new
-    levels.append((new, shapely.STRtree(new)))
+    raw = np.empty(len(new), dtype=object)
+    raw[:] = [g for _, g in new]
+    levels.append((new, shapely.STRtree([e for e, _ in new]), raw))
     return tuple(levels)
+
+
+def _depths(geoms: np.ndarray) -> np.ndarray:
+    """Per geometry: the largest ``2 area / perimeter`` of its polygon pieces (0 for none)."""
+    out = np.zeros(len(geoms))
+    parts, idx = shapely.get_parts(geoms, return_index=True)
+    keep = shapely.get_type_id(parts) == 3
+    parts, idx = parts[keep], idx[keep]
+    if len(parts):
+        per = shapely.length(parts)
+        d = np.where(per > 0, 2.0 * shapely.area(parts) / np.where(per > 0, per, 1.0), 0.0)
+        np.maximum.at(out, idx, d)
+    return out

@@ -409,7 +409,7 @@ class IncrementalSolver:
 
     def _sweep_new(self, part: Shape, angle: float, state: _State, ends: np.ndarray,
                    allowed: AllowedRegion) -> None:
-        """Test the ends of the pieces made since the last query, once, and mark the infeasible.
+        """Test the zero-length pieces made since the last query, once, and mark the infeasible.
 
         The bottom-left search tests ends in x order up to the answer; an end right
         of it is tested only when the layout reaches it. Most of those ends are
@@ -421,16 +421,22 @@ class IncrementalSolver:
         grow with the layout's width (8,000 of 13,000 pieces after 800 discs,
         6 of them feasible); tested once, the dead are dropped at the next
         extension. The marks are the same the search would make later
-        (feasibility only shrinks), so answers do not change; asking the points
-        alone kept a third more pieces and was slower.
+        (feasibility only shrinks), so answers do not change. Asking every new
+        end instead kept a third fewer pieces on discs, but made a 2,000-vertex
+        pair 4x slower and bigger.
         """
         new = np.flatnonzero(~state.asked & ~(state.bad0 & state.bad1))
+        if len(new):
+            # points only: the pathology is theirs, and asking every end of a 2,000-vertex part's
+            # pieces cost 4x the time and memory that part pair had needed
+            d = state.p1[new] - state.p0[new]
+            new = new[np.abs(d).max(axis=1) <= self.tol.position]
         if len(new) == 0:
             return
         n = len(state.p0)
         ask = np.concatenate([new[~state.bad0[new]], n + new[~state.bad1[new]]])
         if len(ask):
-            ok = allowed.contains(part, angle, ends[ask])
+            ok = allowed.contains(part, angle, ends[ask], exact=False)  # only its rejections are used
             self.stats["swept"] += len(ask)
             no = ask[~ok]
             state.bad0[no[no < n]] = True
@@ -465,12 +471,32 @@ class IncrementalSolver:
             return None
         order = cand[np.lexsort((ends[cand, 1], ends[cand, 0]))]
         tol = self.tol.position
+        while True:
+            best, i = self._first_feasible(part, angle, state, ends, order, allowed)
+            if best is None:
+                return None
+            f = best % n
+            r1, r2 = state.lab[f], (state.lab0[f] if best < n else state.lab1[f])
+            x, y = _exact_double_contact(self._line(P, state, r1), self._line(P, state, r2), ends[best], 16 * tol)
+            # the first stage of the test passed; the checker's rule decides (feasibility.settle)
+            u = allowed.settle(part, angle, (x, y))
+            if u is not None:
+                c1, c2 = self._decode(P, state, r1), self._decode(P, state, r2)
+                return FreeVertex(u[0], u[1], (c1, c2), angle)
+            # not marked infeasible for good: the piece's other points may still pass
+            order = order[order != best]
+
+    def _first_feasible(self, part, angle, state: _State, ends, order, allowed):
+        """The least (x, then y within tol) end of ``order`` that passes the first stage of the
+        feasibility test, marking the ends it rejects; (None, _) if none does."""
+        n = len(state.p0)
+        tol = self.tol.position
         best = None
         i = 0
         chunk = 8
         while i < len(order) and best is None:
             sel = order[i:i + chunk]
-            ok = allowed.contains(part, angle, ends[sel])
+            ok = allowed.contains(part, angle, ends[sel], exact=False)
             self.stats["feasibility_tests"] += len(sel)
             for e, good in zip(sel, ok):
                 if not good:
@@ -482,7 +508,7 @@ class IncrementalSolver:
             i += len(sel)
             chunk = min(64, chunk * 2)
         if best is None:
-            return None
+            return None, i
         # the same x within tol, lower: only the untested candidates below the best can be that,
         # lowest first (a column of parts has hundreds at one x; testing them all, feasible ones
         # again at every query, made each placement cost the column's height)
@@ -492,7 +518,7 @@ class IncrementalSolver:
         j, chunk = 0, 8
         while j < len(rest):
             sel = rest[j:j + chunk]
-            ok = allowed.contains(part, angle, ends[sel])
+            ok = allowed.contains(part, angle, ends[sel], exact=False)
             self.stats["feasibility_tests"] += len(sel)
             good = np.flatnonzero(ok)
             for e in sel[:good[0] if len(good) else len(sel)]:
@@ -502,11 +528,7 @@ class IncrementalSolver:
                 break
             j += len(sel)
             chunk = min(64, chunk * 2)
-        f = best % n
-        r1, r2 = state.lab[f], (state.lab0[f] if best < n else state.lab1[f])
-        c1, c2 = self._decode(P, state, r1), self._decode(P, state, r2)
-        x, y = _exact_double_contact(self._line(P, state, r1), self._line(P, state, r2), ends[best], 16 * tol)
-        return FreeVertex(x, y, (c1, c2), angle)
+        return best, i
 
 
 def _boxes_of(obstacles: list) -> np.ndarray:
