@@ -121,7 +121,7 @@ def markdown(s: dict, records: list[dict], overlap: dict | None, args) -> str:
     n_mut = len({r["case"] for r in records if r["case"].startswith("mut-")})
     lines = [f"`python benchmarks/bench_robustness.py{' --skip-slow' if args.skip_slow else ''}` on "
              f"{platform.machine()} with 2 cores, Python {platform.python_version()} ({time.strftime('%Y-%m-%d')}); "
-             "each run a subprocess with RLIMIT_AS = 3 GiB and a per-case timeout (30-240 s); other engineers' jobs "
+             "each run a subprocess with RLIMIT_AS = 3 GiB and a per-case timeout (30-480 s); other engineers' jobs "
              "shared the machine, so times are upper bounds.",
              "",
              f"The corpus (`tests/corpus.py`): {s['cases']} inputs ({s['cases'] - n_mut} named cases: "
@@ -141,16 +141,19 @@ def markdown(s: dict, records: list[dict], overlap: dict | None, args) -> str:
              "|---:|---:|---:|---:|---:|---:|",
              f"| {s['cases']} | {s['rejected']} | {s['noisy']} | {s['warned']} | {s['read']} | {len(s['misbehaved'])} |",
              "",
-             "Stray stderr lines: other lines printed beside the one-line message (now only numpy's "
-             "RuntimeWarning from `io/svg_path.py:35` on a 1e999 SVG coordinate, which is refused all the same).",
+             "Stray stderr lines: other lines printed beside the one-line message.",
              "",
-             "The first run of this corpus (18:35 UTC, 130 inputs) had 48 misbehave: exit 3 on NaN, inf and 1e999 "
-             "coordinates and radii, a 1e-9 part, a 1e9 sheet, 5,000 and 100,000 nested `<g>`, a CIRCLE without "
-             "its centre, an entity without a layer (duplicated handles); a `<use>` fan-out killed after 90 s at "
-             "700 MB; `scale(nan)` read silently; block-depth messages naming no file; messages of two lines; "
-             "ezdxf's log lines on stderr. All were fixed by their owners the same evening (92a3cdb, 3c21ea7, "
-             "70b7c33) and are regression cases in tests/test_robustness.py. The figures here are from the "
-             "working tree between 19:29 and 19:50 UTC.",
+             "History. The first run of this corpus (2026-12-14 18:35 UTC, 130 inputs) had 48 misbehave: exit 3 "
+             "on NaN, inf and 1e999 coordinates and radii, a 1e-9 part, a 1e9 sheet, 5,000 and 100,000 nested "
+             "`<g>`, a CIRCLE without its centre, an entity without a layer (duplicated handles); a `<use>` fan-out "
+             "killed after 90 s at 700 MB; `scale(nan)` read silently; block-depth messages naming no file; "
+             "messages of two lines; ezdxf's log lines on stderr; all fixed that evening and kept as regression "
+             "cases in tests/test_robustness.py. The next run left 3: the two 10^6-vertex outlines (since refused "
+             "by `nest`, exit 2) and 20,000 circles on one sheet, out of 3 GiB. On 2026-12-15 (00:33 UTC) 20,000 "
+             "circles nested, but `polyplace check` refused four layouts (a part through the sheet's corner, 2.5e-6 "
+             "thick outside it, from three mutations of hook.dxf; a 100,000-vertex disc 1.75e-6 past the edge): "
+             "the feasibility test now applies the checker's rule (solver/feasibility.py), and the suite's corpus "
+             "cases are checked too. The table above is the run after those fixes.",
              "",
              f"Slowest run: `{s['slowest']['case']}` ({s['slowest']['command']}), {s['slowest']['seconds']:.1f} s; "
              f"largest memory: `{s['largest']['case']}` ({s['largest']['command']}), ru_maxrss "
