@@ -246,15 +246,19 @@ def test_the_working_set_stays_when_it_outgrows_the_cache():
     assert inc.cached_bytes() > inc.max_bytes  # over the bound: the working set needs it
 
 
+def _discs_on(w: float, h: float):
+    """A unit disc's 10-gon, a w x h sheet, its tolerance and a fresh solver."""
+    t = 2 * np.pi * np.arange(10) / 10
+    container = rect(0, 0, w, h)
+    tol = Tolerance.for_bounds(container.bounds)
+    return Shape(np.column_stack([np.cos(t), np.sin(t)])), container, tol, IncrementalSolver(tol)
+
+
 def test_candidates_at_the_best_x_are_not_all_tested_again_at_every_query():
     # after the least-x feasible candidate, the old loop tested every other candidate at that x
     # (within tol) to find a lower one, feasible ones again at every query: a column of circles on a
     # 1000 mm sheet cost ~1,500 feasibility tests per placement. Now only those below the best are.
-    t = 2 * np.pi * np.arange(10) / 10
-    circle = Shape(np.column_stack([np.cos(t), np.sin(t)]))
-    container = rect(0, 0, 30, 130)
-    tol = Tolerance.for_bounds(container.bounds)
-    inc = IncrementalSolver(tol)
+    circle, container, tol, inc = _discs_on(30, 130)
     placed: list[Shape] = []
     per_query = []
     for _ in range(60):
@@ -273,11 +277,7 @@ def test_the_losing_orientation_keeps_only_the_free_boundary():
     # parallelograms, so every contact through them kept a zero-length piece right of the answer,
     # never tested: the 90-degree state's pieces grew with the layout (320 -> 628 from 25 to 75
     # discs). Its new ends are tested once now, and the count stays flat.
-    t = 2 * np.pi * np.arange(10) / 10
-    circle = Shape(np.column_stack([np.cos(t), np.sin(t)]))
-    container = rect(0, 0, 20, 40)
-    tol = Tolerance.for_bounds(container.bounds)
-    inc = IncrementalSolver(tol)
+    circle, container, tol, inc = _discs_on(20, 40)
     placed: list[Shape] = []
     angles = (0.0, math.pi / 2)
     sizes = []

@@ -25,10 +25,10 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
+from ..solver.feasibility import depths
 from ..solver.types import FreeVertex, ObstacleSet
 from .budget import Budget
 from .congruent import Congruence, distinct_orientations
@@ -222,27 +222,15 @@ class Placer:
         # tolerance. The total area against tolerance x outline let a sliver 2.5e-6 thick under a
         # 60 mm part through, which `polyplace check` then refused (corpus: mut-hook-3)
         tol = self.tol.position
-        out = _depth(p.difference(container.to_shapely()))
+        out = float(depths([p.difference(container.to_shapely())])[0])
         if out > tol:
             return f"placement leaves the sheet by depth {out:.3g} (tolerance {tol:.3g}) at {shape.bounds}"
         for q in self._meeting(container, placed, shape.bounds):
             qs = (q.without_holes() if not self.part_in_part else q).to_shapely()
-            d = _depth(p.intersection(qs))
+            d = float(depths([p.intersection(qs)])[0])
             if d > tol:
                 return f"placement overlaps a placed part by depth {d:.3g} (tolerance {tol:.3g}) at {shape.bounds}"
         return None
-
-
-def _depth(g) -> float:
-    """The thickness of a region: the largest ``2 area / perimeter`` of its polygon pieces."""
-    if g.is_empty:
-        return 0.0
-    parts = shapely.get_parts(g)
-    parts = parts[shapely.get_type_id(parts) == 3]
-    if len(parts) == 0:
-        return 0.0
-    per = shapely.length(parts)
-    return float(np.max(np.where(per > 0, 2.0 * shapely.area(parts) / np.where(per > 0, per, 1.0), 0.0)))
 
 
 class _Boxes:

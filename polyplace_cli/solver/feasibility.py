@@ -38,13 +38,16 @@ import shapely
 from ..geometry import Shape, Tolerance, rotation_matrix
 from .types import ObstacleSet
 
-__all__ = ["AllowedRegion", "OVERLAP_ALLOWANCE"]
+__all__ = ["AllowedRegion", "OVERLAP_ALLOWANCE", "depths"]
 
 #: how many position tolerances an overlap may reach and still be touching
 OVERLAP_ALLOWANCE = 4.0
 
 #: placed copies of the part made at once by a test, counted in vertices
 _VERTICES_AT_ONCE = 200_000
+
+#: where ``settle`` looks, in tolerances: up, right, both, 1 to 8 of them, nearest first
+_SETTLE_STEPS = np.array([(dx, dy) for k in (1, 2, 4, 8) for dx, dy in ((0, k), (k, 0), (k, k))], float)
 
 
 #: per placed shape (by identity, while it lives): its eroded material
@@ -131,7 +134,7 @@ class AllowedRegion:
             for level, tree, raw in self._levels:
                 qi, ti = tree.query(polys[idx], predicate="dwithin", distance=reach)
                 if len(qi):
-                    thick = _depths(shapely.intersection(polys[idx[qi]], raw[ti])) > self.tol.position
+                    thick = depths(shapely.intersection(polys[idx[qi]], raw[ti])) > self.tol.position
                     ok[idx[qi[thick]]] = False
         return ok
 
@@ -147,8 +150,7 @@ class AllowedRegion:
         u = np.asarray(u, dtype=float)
         if self.contains(part, angle, u[None, :])[0]:
             return float(u[0]), float(u[1])
-        t = self.tol.position
-        steps = np.array([(dx, dy) for k in (1, 2, 4, 8) for dx, dy in ((0, k), (k, 0), (k, k))], float) * t
+        steps = _SETTLE_STEPS * self.tol.position
         ok = self.contains(part, angle, u + steps)
         hit = np.flatnonzero(ok)
         if len(hit) == 0:
@@ -183,8 +185,10 @@ def _push(levels: tuple, pieces: list) -> tuple:
     return tuple(levels)
 
 
-def _depths(geoms: np.ndarray) -> np.ndarray:
-    """Per geometry: the largest ``2 area / perimeter`` of its polygon pieces (0 for none)."""
+def depths(geoms) -> np.ndarray:
+    """Per geometry: the largest ``2 area / perimeter`` of its polygon pieces (0 for none), the
+    checker's measure of an overlap's thickness."""
+    geoms = np.asarray(geoms, dtype=object)
     out = np.zeros(len(geoms))
     parts, idx = shapely.get_parts(geoms, return_index=True)
     keep = shapely.get_type_id(parts) == 3

@@ -104,7 +104,7 @@ class _State:
     lab1: np.ndarray  # (N, 3) the other contact at p1
     bad0: np.ndarray  # (N,) p0 known infeasible (forever: feasibility only shrinks)
     bad1: np.ndarray
-    asked: np.ndarray  # (N,) both ends tested once since the piece was made (bottom_left's sweep)
+    asked: np.ndarray  # (N,) looked at by bottom_left's sweep of new pieces (_sweep_new)
 
     @property
     def nbytes(self) -> int:
@@ -426,11 +426,11 @@ class IncrementalSolver:
         pair 4x slower and bigger.
         """
         new = np.flatnonzero(~state.asked & ~(state.bad0 & state.bad1))
-        if len(new):
-            # points only: the pathology is theirs, and asking every end of a 2,000-vertex part's
-            # pieces cost 4x the time and memory that part pair had needed
-            d = state.p1[new] - state.p0[new]
-            new = new[np.abs(d).max(axis=1) <= self.tol.position]
+        state.asked[new] = True  # looked at once, whatever their length
+        # points only: the pathology is theirs, and asking every end of a 2,000-vertex part's
+        # pieces cost 4x the time and memory that part pair had needed
+        d = state.p1[new] - state.p0[new]
+        new = new[np.abs(d).max(axis=1) <= self.tol.position]
         if len(new) == 0:
             return
         n = len(state.p0)
@@ -441,7 +441,6 @@ class IncrementalSolver:
             no = ask[~ok]
             state.bad0[no[no < n]] = True
             state.bad1[no[no >= n] - n] = True
-        state.asked[new] = True
 
     def bottom_left(self, key, part: Shape, angle: float, container: Shape,
                     placed: tuple[Shape, ...], allowed: AllowedRegion | None = None) -> FreeVertex | None:
@@ -472,7 +471,7 @@ class IncrementalSolver:
         order = cand[np.lexsort((ends[cand, 1], ends[cand, 0]))]
         tol = self.tol.position
         while True:
-            best, i = self._first_feasible(part, angle, state, ends, order, allowed)
+            best = self._first_feasible(part, angle, state, ends, order, allowed)
             if best is None:
                 return None
             f = best % n
@@ -483,12 +482,14 @@ class IncrementalSolver:
             if u is not None:
                 c1, c2 = self._decode(P, state, r1), self._decode(P, state, r2)
                 return FreeVertex(u[0], u[1], (c1, c2), angle)
-            # not marked infeasible for good: the piece's other points may still pass
-            order = order[order != best]
+            # not marked infeasible for good: the piece's other points may still pass; the ends
+            # the search rejected on the way are not asked again
+            bad = np.concatenate([state.bad0, state.bad1])
+            order = order[(order != best) & ~bad[order]]
 
     def _first_feasible(self, part, angle, state: _State, ends, order, allowed):
         """The least (x, then y within tol) end of ``order`` that passes the first stage of the
-        feasibility test, marking the ends it rejects; (None, _) if none does."""
+        feasibility test, marking the ends it rejects; None if none does."""
         n = len(state.p0)
         tol = self.tol.position
         best = None
@@ -508,7 +509,7 @@ class IncrementalSolver:
             i += len(sel)
             chunk = min(64, chunk * 2)
         if best is None:
-            return None, i
+            return None
         # the same x within tol, lower: only the untested candidates below the best can be that,
         # lowest first (a column of parts has hundreds at one x; testing them all, feasible ones
         # again at every query, made each placement cost the column's height)
@@ -528,7 +529,7 @@ class IncrementalSolver:
                 break
             j += len(sel)
             chunk = min(64, chunk * 2)
-        return best, i
+        return best
 
 
 def _boxes_of(obstacles: list) -> np.ndarray:
