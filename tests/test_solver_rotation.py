@@ -155,6 +155,32 @@ def test_structure_is_constant_within_a_face():
                 assert d <= 1e-6, (f.contact, theta, p, d)
 
 
+def test_the_sweep_in_small_batches_gives_the_same_free_space(monkeypatch):
+    """Regression: a contact with thousands of pairs evaluated thousands of slabs at once and ran out
+    of 3 GiB (`nest --rotations any --mirror --spacing 1` on the samples). The sweep now evaluates at
+    most ``_CELLS`` (angle, pair) cells at a time; batches of two angles give the same answer, bit for
+    bit, as one batch."""
+    from polyplace_cli.solver import rotation_sweep
+
+    part = star(3, 0.4, 0.9, 0.2)
+    obs = ObstacleSet(rect(0, 0, 4, 3), (rect(1.6, 1.2, 2.2, 1.9), star(3, 0.3, 0.6, 0.5, 3.0, 0.9)))
+    tol = tol_for(obs)
+    whole = rotational_free_space(part, obs, tol)
+    seen = []
+    evaluate = rotation_sweep.ContactSweep.evaluate
+
+    def recording(self, thetas):
+        seen.append((np.size(thetas), len(self._cols)))
+        return evaluate(self, thetas)
+
+    monkeypatch.setattr(rotation_sweep, "_CELLS", 8)
+    monkeypatch.setattr(rotation_sweep.ContactSweep, "evaluate", recording)
+    batched = rotational_free_space(part, obs, tol)
+    assert seen and all(t <= max(2, 8 // max(k, 1)) for t, k in seen)
+    assert json.dumps(batched.to_json(), sort_keys=True) == json.dumps(whole.to_json(), sort_keys=True)
+    assert batched.stats["faces"] == whole.stats["faces"] > 50
+
+
 # -- named degenerate cases -----------------------------------------------------------
 def test_square_repeats_every_quarter_turn():
     part = rect(-0.5, -0.5, 0.5, 0.5)

@@ -59,6 +59,7 @@ ZERO = -1
 ONE = -2
 _A_ZERO = 1e-14
 _END_MARGIN = 1e-12  # overlaps this small (in ξ) at a slab's end are not trusted to be covered
+_CELLS = 1 << 19  # (angle, pair) cells evaluated at once: bounds the sweep's memory, not its answers
 _SLIVER = 64.0  # a free interval shorter than this many position tolerances may be a tolerance artefact  # |α| below this (relative) is α = 0: the constraint does not depend on ξ
 
 
@@ -247,9 +248,10 @@ class ContactSweep:
     def _set_columns(self, cols: np.ndarray) -> None:
         """Evaluate only these pairs (the others block nothing where the sweep goes)."""
         self._cols = np.asarray(cols, dtype=np.int64)
-        self._P2 = np.ascontiguousarray(self.P[cols].reshape(-1, 3))
-        self._Q2 = np.ascontiguousarray(self.Q[cols].reshape(-1, 3))
-        self._Dc = np.ascontiguousarray(self.D[cols])
+        # coefficient rows (3, ·): cos, sin and constant of every side, pair after pair
+        self._P2 = np.ascontiguousarray(self.P[cols].reshape(-1, 3).T)
+        self._Q2 = np.ascontiguousarray(self.Q[cols].reshape(-1, 3).T)
+        self._Dc = np.ascontiguousarray(self.D[cols].T)
         self._tauc = np.ascontiguousarray(self.tau[cols])
 
     def relevant_events(self, pairs: np.ndarray, thetas: np.ndarray, lo: float, hi: float, with_pairs: bool = False):
@@ -303,19 +305,21 @@ class ContactSweep:
         return a, Dv, sg, impossible, low, upp
 
     # -- evaluation at one angle -------------------------------------------------
+    def _batch_rows(self) -> int:
+        """How many angles are evaluated together: (angle, pair) arrays stay near ``_CELLS`` cells."""
+        return max(2, _CELLS // max(len(self._cols), 1))
+
     def evaluate(self, thetas):
         """Blocked intervals at many angles: ``(blocking, lam, mu, lkey, ukey)``, each ``(T, K)``."""
         thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
-        if thetas.size == 1:
-            # one angle would go through BLAS's matrix-vector product, which rounds differently from the
-            # matrix product: evaluate it twice, so that a value never depends on what it was batched with
-            return tuple(x[:1] for x in self.evaluate(np.repeat(thetas, 2)))
-        cs1 = np.stack([np.cos(thetas), np.sin(thetas), np.ones_like(thetas)])  # (3, T)
         K = len(self._cols)
-        T = cs1.shape[1]
-        Pv = (self._P2 @ cs1).reshape(K, 4, T).transpose(2, 0, 1)  # (T, K, 4)
-        Qv = (self._Q2 @ cs1).reshape(K, 4, T).transpose(2, 0, 1)
-        Dv = (self._Dc @ cs1).T  # (T, K)
+        T = thetas.size
+        # c·x + s·y + z element by element, not as a matrix product: BLAS rounds a product differently
+        # with the batch's size, and a value must never depend on what it was evaluated with
+        c, s = np.cos(thetas)[:, None], np.sin(thetas)[:, None]
+        Pv = (self._P2[0] * c + self._P2[1] * s + self._P2[2]).reshape(T, K, 4)  # (T, K, 4)
+        Qv = (self._Q2[0] * c + self._Q2[1] * s + self._Q2[2]).reshape(T, K, 4)
+        Dv = self._Dc[0] * c + self._Dc[1] * s + self._Dc[2]  # (T, K)
         sg = np.sign(Dv)
         a = sg[..., None] * Qv
         b = self._tauc[None] - sg[..., None] * Pv
@@ -350,7 +354,13 @@ class ContactSweep:
             for t in range(T):
                 out[t].append((ZERO, ONE, 0.0, 1.0))
             return out
-        blocking, lam, mu, lkey, ukey = self.evaluate(thetas) if evaluated is None else evaluated
+        if evaluated is None:
+            step = self._batch_rows()
+            if T > step:
+                return [iv for i in range(0, T, step)
+                        for iv in self.free_intervals(thetas[i:i + step], check_labels)]
+            evaluated = self.evaluate(thetas)
+        blocking, lam, mu, lkey, ukey = evaluated
         L = np.where(blocking, lam, np.inf)
         M = np.where(blocking, mu, -np.inf)
         order = np.argsort(L, axis=1, kind="stable")
@@ -567,7 +577,8 @@ class ContactSweep:
         ``no_skip`` slabs are never covered; ``exclude`` ones are not evaluated either.
         Returns ``(covered, inner_cut, rows, ev)``: ``inner_cut[i]`` — cut i
         (the start of slab i) lies inside a run; ``rows`` the slabs evaluated
-        and not covered, ``ev`` their evaluations (as :meth:`evaluate`).
+        and not covered, ``ev`` their evaluations (as :meth:`evaluate`), or
+        ``None`` where they were too many to hold.
         """
         N = A.size
         atol = self.tol.angle
@@ -578,93 +589,99 @@ class ContactSweep:
         ns = np.flatnonzero(no_skip)
         lo, hi = float(A[0]), float(B[-1])
         out_rows, out_ev = [], []
+        step = self._batch_rows()
+        kept = 0  # (angle, pair) cells of the evaluations kept for the caller
         todo = np.flatnonzero(~exclude)
         while todo.size:
-            S = todo[::stride] if stride > 1 else todo
+            S_all = todo[::stride] if stride > 1 else todo
             stride = max(1, stride // 4)
-            seen[S] = True
-            ev = self.evaluate(0.5 * (A[S] + B[S]))
-            found = self._find_chains(ev)
-            ok = np.zeros(S.size, dtype=bool)
-            if found is not None:
-                ok, mem_r, mem_p, link_r, link_lo, link_hi, link_keys = found
-                ok &= ~no_skip[S]
-                j = S  # the slab of each row
-                f_end = np.full(S.size, N, dtype=np.int64)
-                b_start = np.zeros(S.size, dtype=np.int64)
-                # the chain's pairs: their next event after the slab, their last one at or before it
-                pair = self._cols[mem_p].astype(np.int64)
-                jm = j[mem_r]
-                if okey.size:
-                    i = np.searchsorted(okey, pair * (N + 1) + jm + 1)
-                    i_ok = i < okey.size
-                    hit = np.zeros(i.size, dtype=bool)
-                    hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
-                    np.minimum.at(f_end, mem_r[hit], okey[i[hit]] % (N + 1))
-                    i = np.searchsorted(okey, pair * (N + 1) + jm, side="right") - 1
-                    i_ok = i >= 0
-                    hit = np.zeros(i.size, dtype=bool)
-                    hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
-                    np.maximum.at(b_start, mem_r[hit], okey[i[hit]] % (N + 1))
-                # slabs that are never covered end the runs
-                if ns.size:
-                    i = np.searchsorted(ns, j, side="right")
-                    has = i < ns.size
-                    f_end[has] = np.minimum(f_end[has], ns[i[has]])
-                    i = np.searchsorted(ns, j, side="left") - 1
-                    has = i >= 0
-                    b_start[has] = np.maximum(b_start[has], ns[i[has]] + 1)
-                # the links' curves meeting: a meeting within the tolerance of a slab breaks that slab
-                all_link_r = link_r
-                if link_r.size:
-                    # links whose curves stay apart over the whole run need no roots
-                    mid = 0.5 * (A[j] + B[j])
-                    reach = np.maximum(mid - A[b_start], B[f_end - 1] - mid)[link_r] + 4 * atol
-                    near = self._clear_radius(*link_keys, mid[link_r]) <= reach
-                    near &= ok[link_r]
-                    link_r = link_r[near]
-                    R = self._crossing_roots(self._codes_of(link_keys[0][near], link_keys[1][near]))
-                if link_r.size:
-                    a0 = lo - 2 * atol
-                    t = a0 + np.mod(R - a0, 2 * math.pi)
-                    lr = np.broadcast_to(link_r[:, None], t.shape)
-                    real = np.isfinite(t) & (t <= hi + 2 * atol)
-                    t, lr = t[real], lr[real]
-                    k_from = np.searchsorted(B, t - atol, side="left")
-                    k_to = np.searchsorted(A, t + atol, side="right") - 1
-                    jr = j[lr]
-                    after = k_from > jr
-                    before = k_to < jr
-                    np.minimum.at(f_end, lr[after], k_from[after])
-                    np.maximum.at(b_start, lr[before], k_to[before] + 1)
-                    ok[lr[~after & ~before]] = False
-                ok &= (b_start <= j) & (j < f_end)
-                rows = np.flatnonzero(ok)
-                if rows.size:
-                    cnt = np.zeros(N + 1, dtype=np.int64)
-                    np.add.at(cnt, b_start[rows], 1)
-                    np.add.at(cnt, f_end[rows], -1)
-                    covered |= np.cumsum(cnt)[:N] > 0
-                    np.add.at(inner, b_start[rows] + 1, 1)
-                    np.add.at(inner, f_end[rows], -1)
-                    # the run's two ends: covered there too when the chain still holds at them
-                    chain = (mem_r, mem_p, all_link_r, link_lo, link_hi, ev[3], ev[4])
-                    ends = [A[b_start], B[f_end - 1]]
-                    for e, holds in zip(ends, self._chain_holds(ok, chain, ends)):
-                        self.empty_at.update(e[holds].tolist())
-            bad = ~ok
-            if bad.any():
-                out_rows.append(S[bad])
-                out_ev.append(tuple(x[bad] for x in ev))
+            seen[S_all] = True
+            for i0 in range(0, S_all.size, step):
+                S = S_all[i0:i0 + step]
+                ev = self.evaluate(0.5 * (A[S] + B[S]))
+                found = self._find_chains(ev)
+                ok = np.zeros(S.size, dtype=bool)
+                if found is not None:
+                    ok, mem_r, mem_p, link_r, link_lo, link_hi, link_keys = found
+                    ok &= ~no_skip[S]
+                    j = S  # the slab of each row
+                    f_end = np.full(S.size, N, dtype=np.int64)
+                    b_start = np.zeros(S.size, dtype=np.int64)
+                    # the chain's pairs: their next event after the slab, their last one at or before it
+                    pair = self._cols[mem_p].astype(np.int64)
+                    jm = j[mem_r]
+                    if okey.size:
+                        i = np.searchsorted(okey, pair * (N + 1) + jm + 1)
+                        i_ok = i < okey.size
+                        hit = np.zeros(i.size, dtype=bool)
+                        hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
+                        np.minimum.at(f_end, mem_r[hit], okey[i[hit]] % (N + 1))
+                        i = np.searchsorted(okey, pair * (N + 1) + jm, side="right") - 1
+                        i_ok = i >= 0
+                        hit = np.zeros(i.size, dtype=bool)
+                        hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
+                        np.maximum.at(b_start, mem_r[hit], okey[i[hit]] % (N + 1))
+                    # slabs that are never covered end the runs
+                    if ns.size:
+                        i = np.searchsorted(ns, j, side="right")
+                        has = i < ns.size
+                        f_end[has] = np.minimum(f_end[has], ns[i[has]])
+                        i = np.searchsorted(ns, j, side="left") - 1
+                        has = i >= 0
+                        b_start[has] = np.maximum(b_start[has], ns[i[has]] + 1)
+                    # the links' curves meeting: a meeting within the tolerance of a slab breaks that slab
+                    all_link_r = link_r
+                    if link_r.size:
+                        # links whose curves stay apart over the whole run need no roots
+                        mid = 0.5 * (A[j] + B[j])
+                        reach = np.maximum(mid - A[b_start], B[f_end - 1] - mid)[link_r] + 4 * atol
+                        near = self._clear_radius(*link_keys, mid[link_r]) <= reach
+                        near &= ok[link_r]
+                        link_r = link_r[near]
+                        R = self._crossing_roots(self._codes_of(link_keys[0][near], link_keys[1][near]))
+                    if link_r.size:
+                        a0 = lo - 2 * atol
+                        t = a0 + np.mod(R - a0, 2 * math.pi)
+                        lr = np.broadcast_to(link_r[:, None], t.shape)
+                        real = np.isfinite(t) & (t <= hi + 2 * atol)
+                        t, lr = t[real], lr[real]
+                        k_from = np.searchsorted(B, t - atol, side="left")
+                        k_to = np.searchsorted(A, t + atol, side="right") - 1
+                        jr = j[lr]
+                        after = k_from > jr
+                        before = k_to < jr
+                        np.minimum.at(f_end, lr[after], k_from[after])
+                        np.maximum.at(b_start, lr[before], k_to[before] + 1)
+                        ok[lr[~after & ~before]] = False
+                    ok &= (b_start <= j) & (j < f_end)
+                    rows = np.flatnonzero(ok)
+                    if rows.size:
+                        cnt = np.zeros(N + 1, dtype=np.int64)
+                        np.add.at(cnt, b_start[rows], 1)
+                        np.add.at(cnt, f_end[rows], -1)
+                        covered |= np.cumsum(cnt)[:N] > 0
+                        np.add.at(inner, b_start[rows] + 1, 1)
+                        np.add.at(inner, f_end[rows], -1)
+                        # the run's two ends: covered there too when the chain still holds at them
+                        chain = (mem_r, mem_p, all_link_r, link_lo, link_hi, ev[3], ev[4])
+                        ends = [A[b_start], B[f_end - 1]]
+                        for e, holds in zip(ends, self._chain_holds(ok, chain, ends)):
+                            self.empty_at.update(e[holds].tolist())
+                bad = ~ok
+                if bad.any():
+                    out_rows.append(S[bad])
+                    kept += int(bad.sum()) * len(self._cols)
+                    # past a few batches the caller evaluates again, batch by batch, rather than hold them all
+                    out_ev = None if out_ev is None or kept > 4 * _CELLS else out_ev + [tuple(x[bad] for x in ev)]
             todo = todo[~covered[todo] & ~seen[todo]]
         inner_cut = np.cumsum(inner) > 0
         if out_rows:
             rows = np.concatenate(out_rows)
-            ev = tuple(np.concatenate([e[k] for e in out_ev]) for k in range(5))
             # a slab evaluated without a chain of its own may lie in a run found later
             o = np.argsort(rows, kind="stable")
             o = o[~covered[rows[o]]]
-            rows, ev = rows[o], tuple(x[o] for x in ev)
+            rows = rows[o]
+            ev = None if out_ev is None else tuple(np.concatenate([e[k] for e in out_ev])[o] for k in range(5))
         else:
             rows, ev = np.zeros(0, dtype=np.int64), None
         return covered, inner_cut, rows, ev
@@ -862,16 +879,24 @@ class ContactSweep:
                 leaves.extend((a, b, []) for a, b in zip(A[covered].tolist(), B[covered].tolist()))
                 self.empty_at.update(cuts[:-1][inner_cut[:-1]].tolist())
             A, B, no_skip = A[rows], B[rows], no_skip[rows]
-            if A.size:
+            if A.size and ev0 is not None:
                 A, B, no_skip = self._refine(A, B, no_skip, ev0, leaves)
-        while A.size:
+        # slabs left to examine, in batches of at most _batch_rows() angles (memory stays bounded)
+        step = self._batch_rows()
+        todo = [(A, B, no_skip)] if A.size else []
+        while todo:
+            A, B, no_skip = todo.pop()
+            if A.size > step:
+                todo.extend((A[i:i + step], B[i:i + step], no_skip[i:i + step])
+                            for i in range(0, A.size, step))
+                continue
             wide = B - A > 4 * atol
             if (~wide).any():
                 a0, b0 = A[~wide], B[~wide]
                 leaves.extend(zip(a0.tolist(), b0.tolist(), self.free_intervals(0.5 * (a0 + b0))))
             A, B, no_skip = A[wide], B[wide], no_skip[wide]
             if A.size == 0:
-                break
+                continue
             ev = self.evaluate(0.5 * (A + B))
             covered, closed_a, closed_b = self._chain_cover(ev, A, B)
             covered &= ~no_skip
@@ -883,8 +908,10 @@ class ContactSweep:
                 A, B, no_skip = A[keep], B[keep], no_skip[keep]
                 ev = tuple(x[keep] for x in ev)
                 if A.size == 0:
-                    break
+                    continue
             A, B, no_skip = self._refine(A, B, no_skip, ev, leaves)
+            if A.size:
+                todo.append((A, B, no_skip))
         leaves.sort(key=lambda leaf: leaf[0])
         # empty leaves meeting where nothing is free are one leaf: no face ends, starts or exists there
         merged: list[tuple[float, float, list]] = []
