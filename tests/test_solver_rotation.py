@@ -294,6 +294,34 @@ def test_bottom_left_rotating_beats_every_sampled_angle_and_is_feasible():
     assert _objective(part, full.angle, full.x, full.y)[0] == pytest.approx(best[0], abs=1e-7)
 
 
+def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypatch):
+    """A contact on a long edge (a strip's bottom) is cut to where it could beat the incumbent: the
+    answer is the one the whole free space gives, and the contacts along the long edges are cut."""
+    from polyplace_cli.solver import rotation
+
+    part = star(3, 0.35, 0.9, 0.4)
+    placed = tuple(star(3, 0.3, 0.7, 0.3 * i, 1.2 + 1.9 * i, 1.0 + 0.6 * (i % 2)) for i in range(6))
+    obs = ObstacleSet(rect(0, 0, 14.0, 2.5), placed)
+    tol = tol_for(obs)
+    cut = []
+    within = rotation._within
+
+    def recording(cd, least, limit):
+        out = within(cd, least, limit)
+        if out is not cd:
+            cut.append(None if out is None else float(np.hypot(*out.e) / np.hypot(*cd.e)))
+        return out
+
+    monkeypatch.setattr(rotation, "_within", recording)
+    bl = bottom_left_rotating(part, obs, tol)
+    full = rotational_free_space(part, obs, tol).bottom_left()
+    assert _objective(part, bl.angle, bl.x, bl.y) == pytest.approx(_objective(part, full.angle, full.x, full.y),
+                                                                   abs=1e-7)
+    assert any(c is not None and c < 0.25 for c in cut)
+    poly = part.placed(bl.angle, bl.x, bl.y).to_shapely()
+    assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
+
+
 # -- outputs -------------------------------------------------------------------------
 def test_to_json_has_faces_and_vertices():
     part = star(3, 0.4, 0.8)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
@@ -39,7 +39,7 @@ from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_slice import assemble_slice
 from .rotation_sweep import ContactSweep, faces_of_contact
 from .rotation_types import Curve, CurveKind, Face
-from .types import Interrupted, Contact, FreeSpaceSlice, FreeVertex, ObstacleSet
+from .types import Interrupted, Contact, ContactKind, FreeSpaceSlice, FreeVertex, ObstacleSet
 
 __all__ = ["RotationalFreeSpace", "rotational_free_space", "bottom_left_rotating", "Face", "Curve", "CurveKind"]
 
@@ -466,6 +466,38 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
     return out
 
 
+def _within(cd: ContactData, least: float, limit: float) -> ContactData | None:
+    """The part of a vertex–edge contact's obstacle edge where the objective may be at most ``limit``.
+
+    At ``ξ`` the placed part's max x is at least ``U0_x + ξ e_x + least``
+    (``least`` the contact's lower bound of ``M(θ) − (R_θ I_J)_x``), so beyond
+    the ξ where that passes ``limit`` nothing can beat the incumbent: the
+    segment is cut there and only the edges within reach of what is left are
+    looked at. A long edge (a sheet's bottom, a strip's) would otherwise bring
+    every pair along it into one contact's sweep. The cut end is no contact
+    of the free space, but every point there is worse than ``limit``; edge–
+    vertex contacts (a part edge on an obstacle vertex) are short already.
+    None: nothing on the contact can be at most ``limit``.
+    """
+    if cd.contact.kind is not ContactKind.VERTEX_EDGE:
+        return cd
+    dx = float(cd.e[0])
+    if abs(dx) <= 1e-12 * float(np.hypot(*cd.e)):
+        return cd
+    t = (limit - least - float(cd.U0[0])) / dx
+    a, b = (0.0, min(t, 1.0)) if dx > 0 else (max(t, 0.0), 1.0)
+    if b < a:
+        return None
+    if b - a > 0.75:
+        return cd  # not worth a new contact
+    A = cd.U0 + a * cd.e
+    e = (b - a) * cd.e
+    B = A + e
+    r = min(float(cd.U0[0]), float(cd.U0[0] + cd.e[0])) - cd.box[0]  # the reach the box was grown by
+    box = (min(A[0], B[0]) - r, min(A[1], B[1]) - r, max(A[0], B[0]) + r, max(A[1], B[1]) + r)
+    return replace(cd, U0=A, e=e, box=box, x_lower=float(min(A[0], B[0])))
+
+
 def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
                          angle_range: tuple[float, float] = FULL_TURN, seed_angles: int = 16,
                          stop=None) -> FreeVertex | None:
@@ -500,12 +532,21 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             if v is not None:
                 best.offer(float(theta), v.x, v.y, v.contacts, False)
     stats = {"contacts_swept": 0, "pairs": 0, "slabs": 0, "quartics": 0}
+    size = float(builder.reach_vertex.max()) if len(builder.reach_vertex) else 0.0
     for i in order:
         if not np.isfinite(bounds[i]) or (best.best is not None and bounds[i] > best.best[0] + best.xtol):
             break
         if stop is not None and stop():
             raise Interrupted("bottom_left_rotating: stopped")
-        faces, verts = _sweep_contact(builder, contacts[i], lo, hi, tol, stats)
+        cd = contacts[i]
+        if best.best is not None:
+            # a margin well past the ties the objective accepts (xtol, and the face candidates' 1e-6)
+            x = best.best[0]
+            margin = 4 * (best.xtol + 1e-6 * max(1.0, abs(x))) + 0.01 * size
+            cd = _within(cd, float(bounds[i]) - cd.x_lower, x + margin)
+            if cd is None:
+                continue
+        faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats)
         best.consider_faces(faces, allowed)
         for theta, x, y, cs in verts:
             best.offer(theta, x, y, cs, True)
