@@ -322,6 +322,30 @@ def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypat
     assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
 
 
+def test_a_stop_reaches_inside_one_contacts_sweep(monkeypatch):
+    """Regression: one contact's sweep on the samples ran for minutes, and SIGTERM waited for it.
+    ``stop`` is asked between the sweep's batches of slabs too; stopped, the query has no answer."""
+    from polyplace_cli.solver import rotation
+    from polyplace_cli.solver.types import Interrupted
+
+    part = star(3, 0.35, 0.9, 0.4)
+    obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0),))
+    tol = tol_for(obs)
+    seed_angles = 4
+    calls, finished = [], []
+    faces_of_contact = rotation.faces_of_contact
+    monkeypatch.setattr(rotation, "faces_of_contact", lambda *a: finished.append(1) or faces_of_contact(*a))
+
+    def stop():
+        calls.append(1)
+        # the seed angles' checks and the first contact's pass; then stop, inside that contact's sweep
+        return len(calls) > seed_angles + 1
+
+    with pytest.raises(Interrupted):
+        bottom_left_rotating(part, obs, tol, seed_angles=seed_angles, stop=stop)
+    assert not finished and len(calls) == seed_angles + 2
+
+
 # -- outputs -------------------------------------------------------------------------
 def test_to_json_has_faces_and_vertices():
     part = star(3, 0.4, 0.8)

@@ -111,12 +111,13 @@ class RotationalFreeSpace:
 
 
 # -- building -----------------------------------------------------------------------
-def _sweep_contact(builder: ContactBuilder, cd: ContactData, lo: float, hi: float, tol: Tolerance, stats: dict):
+def _sweep_contact(builder: ContactBuilder, cd: ContactData, lo: float, hi: float, tol: Tolerance, stats: dict,
+                   stop=None):
     arcs = cd.arcs(lo, hi, tol.angle)
     arcs = [(a, b) for a, b in arcs if b > a + tol.angle]
     if not arcs:
         return [], []
-    sw = ContactSweep(builder, cd, tol)
+    sw = ContactSweep(builder, cd, tol, stop)
     events = sw.pair_events(arcs)
     faces, verts = [], []
     for a, b in arcs:
@@ -509,9 +510,10 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     feasible incumbent; contacts are then swept in order of a lower bound of
     the objective and the search stops once no later contact can beat it.
 
-    ``stop``: a callable asked before each contact's sweep; when it says so the
-    query raises :class:`Interrupted` rather than return a partial answer, so
-    that a caller's result never depends on when it was stopped.
+    ``stop``: a callable asked before each contact's sweep and between its
+    batches of slabs; when it says so the query raises :class:`Interrupted`
+    rather than return a partial answer, so that a caller's result never
+    depends on when it was stopped.
     """
     lo, hi = float(angle_range[0]), float(angle_range[1])
     hi = min(hi, lo + 2 * math.pi)
@@ -546,7 +548,7 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             cd = _within(cd, float(bounds[i]) - cd.x_lower, x + margin)
             if cd is None:
                 continue
-        faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats)
+        faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop)
         best.consider_faces(faces, allowed)
         for theta, x, y, cs in verts:
             best.offer(theta, x, y, cs, True)

@@ -51,6 +51,7 @@ import numpy as np
 from ..geometry import Tolerance
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_types import Curve, CurveKind, Face
+from .types import Interrupted
 from .trig import ROOT_RESIDUAL, cs_cross, cs_eval, cs_roots, trig2_roots
 
 __all__ = ["ContactSweep", "ZERO", "ONE"]
@@ -66,10 +67,12 @@ _SLIVER = 64.0  # a free interval shorter than this many position tolerances may
 class ContactSweep:
     """The constraints of one contact and the sweep over θ that turns them into faces."""
 
-    def __init__(self, builder: ContactBuilder, cd: ContactData, tol: Tolerance):
+    def __init__(self, builder: ContactBuilder, cd: ContactData, tol: Tolerance, stop=None):
         self.builder = builder
         self.cd = cd
         self.tol = tol
+        #: asked between batches of slabs; when it says so the sweep raises Interrupted (no partial answer)
+        self.stop = stop
         self.pairs, self.P, self.Q, self.tau, self.D = builder.constraints(cd)
         K = len(self.pairs)
         self.K = K
@@ -885,6 +888,8 @@ class ContactSweep:
         step = self._batch_rows()
         todo = [(A, B, no_skip)] if A.size else []
         while todo:
+            if self.stop is not None and self.stop():
+                raise Interrupted("rotation sweep: stopped")
             A, B, no_skip = todo.pop()
             if A.size > step:
                 todo.extend((A[i:i + step], B[i:i + step], no_skip[i:i + step])
