@@ -294,6 +294,49 @@ def test_bottom_left_rotating_beats_every_sampled_angle_and_is_feasible():
     assert _objective(part, full.angle, full.x, full.y)[0] == pytest.approx(best[0], abs=1e-7)
 
 
+def test_contact_lower_bounds_hold_and_are_tight():
+    """The lower bound of each contact's objective, computed exactly at the hull's breakpoints, is
+    never above the least value a dense sampling of (θ, ξ) finds, and is that value where the
+    sampling hits it (it was sampled with a Lipschitz slack of up to 5 mm on the samples' flange)."""
+    from polyplace_cli.solver.rotation import _lower_bounds
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    for part in (star(3, 0.35, 0.9, 0.4), star(4, 0.3, 0.8, 0.1)):
+        obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0), star(3, 0.3, 0.6, 0.5, 2.5, 1.5)))
+        tol = tol_for(obs)
+        b = ContactBuilder(part, obs, tol)
+        contacts = b.contacts()
+        bounds = _lower_bounds(b, contacts, 0.0, 2 * math.pi, tol.angle)
+        gaps = []
+        for cd, lb in zip(contacts, bounds):
+            arcs = [(a, c) for a, c in cd.arcs(0.0, 2 * math.pi, tol.angle) if c > a + tol.angle]
+            if not arcs:
+                assert lb == np.inf
+                continue
+            th = np.concatenate([np.linspace(a, c, 2001) for a, c in arcs])
+            far = (np.cos(th)[:, None] * part.outer[:, 0] - np.sin(th)[:, None] * part.outer[:, 1]).max(axis=1)
+            least = min(float((cd.position(th, np.full_like(th, xi))[:, 0] + far).min()) for xi in (0.0, 0.5, 1.0))
+            assert lb <= least + 1e-12
+            gaps.append(least - lb)
+        assert np.median(gaps) < 1e-9
+
+
+def test_the_objectives_kinks_are_candidates():
+    """Regression: along a face's bounding curve the objective (the part's max x) has a kink where the
+    part's furthest vertex changes, and its least value was there, between two of the nine samples:
+    the face was passed over. The kinks are samples now; bottom-left and the whole free space agree,
+    and both find the lower y at the same x (before: y = 2.5 and, once the far wall left the
+    contact's reach, x = 1.3557)."""
+    part = star(3, 0.35, 0.9, 0.4)
+    obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0),))
+    tol = tol_for(obs)
+    bl = bottom_left_rotating(part, obs, tol)
+    full = rotational_free_space(part, obs, tol).bottom_left()
+    ours, theirs = _objective(part, bl.angle, bl.x, bl.y), _objective(part, full.angle, full.x, full.y)
+    assert ours == pytest.approx(theirs, abs=1e-7)
+    assert ours[0] == pytest.approx(1.35, abs=1e-7) and ours[1] < 2.45
+
+
 def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypatch):
     """A contact on a long edge (a strip's bottom) is cut to where it could beat the incumbent: the
     answer is the one the whole free space gives, and the contacts along the long edges are cut."""

@@ -351,6 +351,7 @@ class _Best:
         self.tol = tol
         self.allowed = allowed
         self.outer = part.outer
+        _, self.breaks = _hull_breaks(part)
         self.xtol = 16 * tol.position
         self.best: tuple[float, float] | None = None
         self.vertex: FreeVertex | None = None
@@ -390,7 +391,10 @@ class _Best:
             if f.is_degenerate:
                 thetas = np.array([f.theta_lo])
             else:
-                thetas = np.linspace(f.theta_lo, f.theta_hi, 9)
+                # the objective has a kink where the part's furthest vertex changes: its least value
+                # along a curve may be there, between two samples, so those angles are samples too
+                inner = f.theta_lo + np.mod(self.breaks - f.theta_lo, 2 * math.pi)
+                thetas = np.union1d(np.linspace(f.theta_lo, f.theta_hi, 9), inner[inner < f.theta_hi])
             for side, curve in ((0, f.low), (1, f.up)):
                 pts = np.array([f.segment(t)[side] for t in thetas])
                 ox, oy = self.objective(thetas, pts[:, 0], pts[:, 1])
@@ -435,35 +439,51 @@ class _Best:
         return self.vertex
 
 
+def _hull_breaks(part: Shape) -> tuple[np.ndarray, np.ndarray]:
+    """The part's convex hull (counter-clockwise) and the angles in [0, 2π) where the vertex of the
+    turned part that reaches furthest in x changes: where (cos θ, −sin θ), the direction
+    ``(R_θ v)_x`` measures, is the outward normal of a hull edge."""
+    hull = shapely.geometry.polygon.orient(shapely.Polygon(part.outer).convex_hull, 1.0)
+    hull = np.asarray(hull.exterior.coords)[:-1] if isinstance(hull, shapely.Polygon) else np.zeros((0, 2))
+    if len(hull) < 3:
+        return part.outer, np.zeros(0)
+    edge = np.roll(hull, -1, axis=0) - hull
+    # outward normal (e_y, −e_x) = (cos θ, −sin θ): θ = atan2(e_x, e_y)
+    return hull, np.mod(np.arctan2(edge[:, 0], edge[:, 1]), 2 * math.pi)
+
+
 def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi: float,
-                  atol: float, samples: int = 33) -> np.ndarray:
+                  atol: float) -> np.ndarray:
     """A lower bound of the placed part's max x over every placement of each contact (inf: none).
 
-    With ``M(θ) = max_j (R_θ I_j)_x``: a vertex–edge contact places the part's
-    max x at ``(A + ξ(B − A))_x + M(θ) − (R_θ I_J)_x``, an edge–vertex contact
-    at ``E_S,x + M(θ) − (R_θ P)_x`` for P on the part edge (linear in P, so
-    least at an end). ``min_θ (M(θ) − (R_θ P)_x)`` over the contact's arc is
-    sampled and lowered by its Lipschitz slack (``max_j |I_j − P|`` times half
-    the step).
+    With ``h_P(θ) = max_j (R_θ (I_j − P))_x``: a vertex–edge contact places
+    the part's max x at ``(A + ξ(B − A))_x + h_{I_J}(θ)``, an edge–vertex
+    contact at ``E_S,x + h_P(θ)`` for P on the part edge (linear in P, so
+    least at an end). ``h_P`` is the support function of the part's hull
+    (about P, which lies in it) in the direction ``(cos θ, −sin θ)``: between
+    the angles where that direction is normal to a hull edge it is one
+    sinusoid, non-negative and so concave there. Its least value over an arc
+    is therefore at the arc's ends or at one of those angles: exact, not
+    sampled.
     """
     pts = builder.P.points
-    outer = builder.part.outer
-    reach = np.hypot(*(outer[None, :, :] - pts[:, None, :]).transpose(2, 0, 1)).max(axis=1)
+    hull, breaks = _hull_breaks(builder.part)
     out = np.full(len(contacts), np.inf)
+    scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) if len(pts) else 1.0
     for i, cd in enumerate(contacts):
         arcs = [(a, b) for a, b in cd.arcs(lo, hi, atol) if b > a + atol]
         if not arcs:
             continue
         ends = [cd.part_vertex] if cd.contact.kind.value == "vertex-edge" else [cd.part_vertex, int(builder.P.next[cd.part_vertex])]
-        best = np.inf
+        th = []
         for a, b in arcs:
-            th = np.linspace(a, b, samples)
-            c, s = np.cos(th)[:, None], np.sin(th)[:, None]
-            M = (c * outer[None, :, 0] - s * outer[None, :, 1]).max(axis=1)
-            for v in ends:
-                g = M - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1])
-                best = min(best, float(g.min()) - reach[v] * 0.5 * (b - a) / (samples - 1) - 1e-12)
-        out[i] = cd.x_lower + best
+            inner = a + np.mod(breaks - a, 2 * math.pi)
+            th.append(np.concatenate([[a, b], inner[inner < b]]))
+        th = np.concatenate(th)
+        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+        H = (c * hull[None, :, 0] - s * hull[None, :, 1]).max(axis=1)
+        best = min(float((H - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1])).min()) for v in ends)
+        out[i] = cd.x_lower + best - 1e-12 * scale
     return out
 
 
