@@ -54,9 +54,9 @@ def moving_part(m: int) -> Shape:
     return Shape(np.column_stack([radii * np.cos(angles), radii * np.sin(angles)]))
 
 
-def scene(n_placed: int, n_defects: int = 5, seed: int = RNG_SEED) -> ObstacleSet:
+def scene(n_placed: int, n_defects: int = 5, seed: int = RNG_SEED, sheet=SHEET) -> ObstacleSet:
     rng = np.random.default_rng(seed)
-    x0, y0, x1, y1 = SHEET
+    x0, y0, x1, y1 = sheet
     taken: list = []
     holes = []
     for _ in range(n_defects):
@@ -87,10 +87,10 @@ def obstacle_edges(obs: ObstacleSet) -> int:
     return sum(len(r) for r in obs.rings)
 
 
-def run_case(m: int, n_placed: int) -> dict:
+def run_case(m: int, n_placed: int, n_defects: int = 5, sheet=SHEET) -> dict:
     part = moving_part(m)
-    obs = scene(n_placed)
-    tol = Tolerance.for_bounds(SHEET)
+    obs = scene(n_placed, n_defects, sheet=sheet)
+    tol = Tolerance.for_bounds(sheet)
     t0 = time.perf_counter()
     rfs = rotational_free_space(part, obs, tol)
     t1 = time.perf_counter()
