@@ -39,8 +39,11 @@ from .prefix import Prefix
 
 __all__ = ["Progress", "Search", "score"]
 
-#: share of order moves; the rest compact the best layout
-ORDER_SHARE = 0.5
+#: share of order moves; the rest compact the best layout. Counted over 2,000 evaluations of fu,
+#: jakobs1 and mao, compaction improved the best 1 time in 138 moves and order moves 14 in 135, so
+#: compaction gets the smaller share (9 instances x 2 seeds at 0.85 instead of 0.5: +0.29 points of
+#: density on average, 5 instances up, 4 down by at most 2)
+ORDER_SHARE = 0.85
 #: share of the search's evaluations that randomized contact-greedy passes may take, where one is
 #: cheap (GREEDY_COST)
 GRASP_SHARE = 0.3
