@@ -143,6 +143,16 @@ def profile_case(m: int, n_placed: int, top: int = 24) -> str:
     return "\n".join(ln.replace(str(ROOT) + "/", "") for ln in lines[start:])
 
 
+def write_result(path, text: str) -> None:
+    """Write a results file whole or not at all (through a temporary file)."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(".md.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, out)
+    print(f"\nwrote {out}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small cases only (a minute)")
@@ -199,12 +209,7 @@ bound of the objective and stops early), result (angle°, x, y) = {ref['bl']}.
 {prof}
 ```
 """
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, out)
-    print(f"\nwrote {out}")
+    write_result(args.out, text)
     return 0
 
 

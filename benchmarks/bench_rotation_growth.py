@@ -17,7 +17,6 @@ work the paper counts, pairs within reach + T.
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import platform
 import sys
@@ -29,7 +28,7 @@ import shapely
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
-from bench_rotation import RNG_SEED, SHEET, run_case  # noqa: E402
+from bench_rotation import RNG_SEED, SHEET, run_case, write_result  # noqa: E402
 
 DENSITY = 10 / (100.0 * 60.0)  # placed parts per unit area, as in the reference case
 
@@ -108,12 +107,7 @@ Least squares over the rows: {fit_n}.
 
 Least squares over the rows: {fit_m}.
 """
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(".md.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, out)
-    print(f"\nwrote {out}")
+    write_result(args.out, text)
     return 0
 
 

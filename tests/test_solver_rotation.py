@@ -349,8 +349,8 @@ def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypat
     cut = []
     within = rotation._within
 
-    def recording(cd, least, limit):
-        out = within(cd, least, limit)
+    def recording(builder, cd, least, limit):
+        out = within(builder, cd, least, limit)
         if out is not cd:
             cut.append(None if out is None else float(np.hypot(*out.e) / np.hypot(*cd.e)))
         return out

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -351,7 +351,7 @@ class _Best:
         self.tol = tol
         self.allowed = allowed
         self.outer = part.outer
-        _, self.breaks = _hull_breaks(part)
+        self.hull, self.breaks = _hull_breaks(part)
         self.xtol = 16 * tol.position
         self.best: tuple[float, float] | None = None
         self.vertex: FreeVertex | None = None
@@ -453,7 +453,7 @@ def _hull_breaks(part: Shape) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi: float,
-                  atol: float) -> np.ndarray:
+                  atol: float, hull_breaks: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """A lower bound of the placed part's max x over every placement of each contact (inf: none).
 
     With ``h_P(θ) = max_j (R_θ (I_j − P))_x``: a vertex–edge contact places
@@ -464,10 +464,10 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
     the angles where that direction is normal to a hull edge it is one
     sinusoid, non-negative and so concave there. Its least value over an arc
     is therefore at the arc's ends or at one of those angles: exact, not
-    sampled.
+    sampled. ``hull_breaks``: :func:`_hull_breaks` of the part, when at hand.
     """
     pts = builder.P.points
-    hull, breaks = _hull_breaks(builder.part)
+    hull, breaks = _hull_breaks(builder.part) if hull_breaks is None else hull_breaks
     out = np.full(len(contacts), np.inf)
     scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) if len(pts) else 1.0
     for i, cd in enumerate(contacts):
@@ -487,18 +487,19 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
     return out
 
 
-def _within(cd: ContactData, least: float, limit: float) -> ContactData | None:
+def _within(builder: ContactBuilder, cd: ContactData, least: float, limit: float) -> ContactData | None:
     """The part of a vertex–edge contact's obstacle edge where the objective may be at most ``limit``.
 
     At ``ξ`` the placed part's max x is at least ``U0_x + ξ e_x + least``
-    (``least`` the contact's lower bound of ``M(θ) − (R_θ I_J)_x``), so beyond
-    the ξ where that passes ``limit`` nothing can beat the incumbent: the
-    segment is cut there and only the edges within reach of what is left are
-    looked at. A long edge (a sheet's bottom, a strip's) would otherwise bring
-    every pair along it into one contact's sweep. The cut end is no contact
-    of the free space, but every point there is worse than ``limit``; edge–
-    vertex contacts (a part edge on an obstacle vertex) are short already.
-    None: nothing on the contact can be at most ``limit``.
+    (``least`` the contact's lower bound of ``h_{I_J}(θ)``, see
+    :func:`_lower_bounds`), so beyond the ξ where that passes ``limit`` nothing
+    can beat the incumbent: the segment is cut there and only the edges within
+    reach of what is left are looked at. A long edge (a sheet's bottom, a
+    strip's) would otherwise bring every pair along it into one contact's
+    sweep. The cut end is no contact of the free space, but every point there
+    is worse than ``limit``; edge–vertex contacts (a part edge on an obstacle
+    vertex) are short already. None: nothing on the contact can be at most
+    ``limit``.
     """
     if cd.contact.kind is not ContactKind.VERTEX_EDGE:
         return cd
@@ -511,12 +512,7 @@ def _within(cd: ContactData, least: float, limit: float) -> ContactData | None:
         return None
     if b - a > 0.75:
         return cd  # not worth a new contact
-    A = cd.U0 + a * cd.e
-    e = (b - a) * cd.e
-    B = A + e
-    r = min(float(cd.U0[0]), float(cd.U0[0] + cd.e[0])) - cd.box[0]  # the reach the box was grown by
-    box = (min(A[0], B[0]) - r, min(A[1], B[1]) - r, max(A[0], B[0]) + r, max(A[1], B[1]) + r)
-    return replace(cd, U0=A, e=e, box=box, x_lower=float(min(A[0], B[0])))
+    return builder.restricted(cd, a, b)
 
 
 def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
@@ -541,10 +537,10 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     contacts = builder.contacts()
     if not contacts:
         return None
-    bounds = _lower_bounds(builder, contacts, lo, hi, tol.angle)
-    order = np.argsort(bounds, kind="stable")
     allowed = AllowedRegion(obstacles, tol)
     best = _Best(part, tol, allowed)
+    bounds = _lower_bounds(builder, contacts, lo, hi, tol.angle, (best.hull, best.breaks))
+    order = np.argsort(bounds, kind="stable")
     if seed_angles:
         solver = FixedAngleSolver(obstacles, tol)
         for theta in np.linspace(lo, hi, seed_angles, endpoint=hi - lo < 2 * math.pi - tol.angle):
@@ -565,7 +561,7 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             # a margin well past the ties the objective accepts (xtol, and the face candidates' 1e-6)
             x = best.best[0]
             margin = 4 * (best.xtol + 1e-6 * max(1.0, abs(x))) + 0.01 * size
-            cd = _within(cd, float(bounds[i]) - cd.x_lower, x + margin)
+            cd = _within(builder, cd, float(bounds[i]) - cd.x_lower, x + margin)
             if cd is None:
                 continue
         faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop)

@@ -36,7 +36,7 @@ them.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -46,6 +46,11 @@ from .trig import TWO_PI
 from .types import Contact, ContactKind, ObstacleSet
 
 __all__ = ["RingTable", "ContactData", "ContactBuilder"]
+
+
+def _segment_box(A, B, r: float) -> tuple[float, float, float, float]:
+    """The box of segment AB grown by ``r``: where a part of that reach about a point of AB can be."""
+    return (min(A[0], B[0]) - r, min(A[1], B[1]) - r, max(A[0], B[0]) + r, max(A[1], B[1]) + r)
 
 
 def _cross(u, v):
@@ -204,7 +209,7 @@ class ContactBuilder:
                 valid = np.array([[_dot(gp, n), _cross(gp, n), 0.0], [_dot(gn, n), _cross(gn, n), 0.0]])
                 B = A + d
                 c = Contact(ContactKind.VERTEX_EDGE, int(P.ring[J]), int(P.local[J]), int(E.ring[k]), int(E.local[k]))
-                box = (min(A[0], B[0]) - r, min(A[1], B[1]) - r, max(A[0], B[0]) + r, max(A[1], B[1]) + r)
+                box = _segment_box(A, B, r)
                 out.append(ContactData(c, A.copy(), -pp[J], d.copy(), np.zeros(2), valid, True, box,
                                        float(min(A[0], B[0])), int(J), int(k)))
         # edge-vertex: obstacle forbidden cone convex at E_S
@@ -222,6 +227,15 @@ class ContactBuilder:
                 box = (Ep[0] - r, Ep[1] - r, Ep[0] + r, Ep[1] + r)
                 out.append(ContactData(c, Ep.copy(), -A, np.zeros(2), -w, valid, True, box, float(Ep[0]), int(t), int(S)))
         return out
+
+    def restricted(self, cd: ContactData, a: float, b: float) -> ContactData:
+        """Vertex–edge contact ``cd`` on the part ``ξ ∈ [a, b]`` of its obstacle edge only (its ξ
+        renumbered from 0 to 1 there; its reach box shrunk with it)."""
+        A = cd.U0 + a * cd.e
+        e = (b - a) * cd.e
+        B = A + e
+        return replace(cd, U0=A, e=e, box=_segment_box(A, B, float(self.reach_vertex[cd.part_vertex])),
+                       x_lower=float(min(A[0], B[0])))
 
     # -- labels ----------------------------------------------------------------
     def label(self, j: int, k: int, q: int) -> Contact:

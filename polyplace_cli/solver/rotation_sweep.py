@@ -584,13 +584,11 @@ class ContactSweep:
         ``None`` where they were too many to hold.
         """
         N = A.size
-        atol = self.tol.angle
         covered = np.zeros(N, dtype=bool)
         inner = np.zeros(N + 1, dtype=np.int64)
         seen = np.zeros(N, dtype=bool)
         okey = np.unique(own_pair.astype(np.int64) * (N + 1) + own_cut)
         ns = np.flatnonzero(no_skip)
-        lo, hi = float(A[0]), float(B[-1])
         out_rows, out_ev = [], []
         step = self._batch_rows()
         kept = 0  # (angle, pair) cells of the evaluations kept for the caller
@@ -601,81 +599,16 @@ class ContactSweep:
             seen[S_all] = True
             for i0 in range(0, S_all.size, step):
                 S = S_all[i0:i0 + step]
-                ev = self.evaluate(0.5 * (A[S] + B[S]))
-                found = self._find_chains(ev)
-                ok = np.zeros(S.size, dtype=bool)
-                if found is not None:
-                    ok, mem_r, mem_p, link_r, link_lo, link_hi, link_keys = found
-                    ok &= ~no_skip[S]
-                    j = S  # the slab of each row
-                    f_end = np.full(S.size, N, dtype=np.int64)
-                    b_start = np.zeros(S.size, dtype=np.int64)
-                    # the chain's pairs: their next event after the slab, their last one at or before it
-                    pair = self._cols[mem_p].astype(np.int64)
-                    jm = j[mem_r]
-                    if okey.size:
-                        i = np.searchsorted(okey, pair * (N + 1) + jm + 1)
-                        i_ok = i < okey.size
-                        hit = np.zeros(i.size, dtype=bool)
-                        hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
-                        np.minimum.at(f_end, mem_r[hit], okey[i[hit]] % (N + 1))
-                        i = np.searchsorted(okey, pair * (N + 1) + jm, side="right") - 1
-                        i_ok = i >= 0
-                        hit = np.zeros(i.size, dtype=bool)
-                        hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
-                        np.maximum.at(b_start, mem_r[hit], okey[i[hit]] % (N + 1))
-                    # slabs that are never covered end the runs
-                    if ns.size:
-                        i = np.searchsorted(ns, j, side="right")
-                        has = i < ns.size
-                        f_end[has] = np.minimum(f_end[has], ns[i[has]])
-                        i = np.searchsorted(ns, j, side="left") - 1
-                        has = i >= 0
-                        b_start[has] = np.maximum(b_start[has], ns[i[has]] + 1)
-                    # the links' curves meeting: a meeting within the tolerance of a slab breaks that slab
-                    all_link_r = link_r
-                    if link_r.size:
-                        # links whose curves stay apart over the whole run need no roots
-                        mid = 0.5 * (A[j] + B[j])
-                        reach = np.maximum(mid - A[b_start], B[f_end - 1] - mid)[link_r] + 4 * atol
-                        near = self._clear_radius(*link_keys, mid[link_r]) <= reach
-                        near &= ok[link_r]
-                        link_r = link_r[near]
-                        R = self._crossing_roots(self._codes_of(link_keys[0][near], link_keys[1][near]))
-                    if link_r.size:
-                        a0 = lo - 2 * atol
-                        t = a0 + np.mod(R - a0, 2 * math.pi)
-                        lr = np.broadcast_to(link_r[:, None], t.shape)
-                        real = np.isfinite(t) & (t <= hi + 2 * atol)
-                        t, lr = t[real], lr[real]
-                        k_from = np.searchsorted(B, t - atol, side="left")
-                        k_to = np.searchsorted(A, t + atol, side="right") - 1
-                        jr = j[lr]
-                        after = k_from > jr
-                        before = k_to < jr
-                        np.minimum.at(f_end, lr[after], k_from[after])
-                        np.maximum.at(b_start, lr[before], k_to[before] + 1)
-                        ok[lr[~after & ~before]] = False
-                    ok &= (b_start <= j) & (j < f_end)
-                    rows = np.flatnonzero(ok)
-                    if rows.size:
-                        cnt = np.zeros(N + 1, dtype=np.int64)
-                        np.add.at(cnt, b_start[rows], 1)
-                        np.add.at(cnt, f_end[rows], -1)
-                        covered |= np.cumsum(cnt)[:N] > 0
-                        np.add.at(inner, b_start[rows] + 1, 1)
-                        np.add.at(inner, f_end[rows], -1)
-                        # the run's two ends: covered there too when the chain still holds at them
-                        chain = (mem_r, mem_p, all_link_r, link_lo, link_hi, ev[3], ev[4])
-                        ends = [A[b_start], B[f_end - 1]]
-                        for e, holds in zip(ends, self._chain_holds(ok, chain, ends)):
-                            self.empty_at.update(e[holds].tolist())
+                ok, ev = self._cover_batch(S, A, B, no_skip, okey, ns, covered, inner)
                 bad = ~ok
                 if bad.any():
                     out_rows.append(S[bad])
                     kept += int(bad.sum()) * len(self._cols)
                     # past a few batches the caller evaluates again, batch by batch, rather than hold them all
-                    out_ev = None if out_ev is None or kept > 4 * _CELLS else out_ev + [tuple(x[bad] for x in ev)]
+                    if kept > 4 * _CELLS:
+                        out_ev = None
+                    elif out_ev is not None:
+                        out_ev.append(tuple(x[bad] for x in ev))
             todo = todo[~covered[todo] & ~seen[todo]]
         inner_cut = np.cumsum(inner) > 0
         if out_rows:
@@ -688,6 +621,85 @@ class ContactSweep:
         else:
             rows, ev = np.zeros(0, dtype=np.int64), None
         return covered, inner_cut, rows, ev
+
+    def _cover_batch(self, S: np.ndarray, A: np.ndarray, B: np.ndarray, no_skip: np.ndarray, okey: np.ndarray,
+                     ns: np.ndarray, covered: np.ndarray, inner: np.ndarray):
+        """One batch of :meth:`_cover_runs`: evaluate slabs ``S``, find their chains and the runs those
+        cover (marked in ``covered`` and ``inner``, in place). Returns ``(ok, ev)``: per row, a run was
+        found; the evaluations."""
+        N = A.size
+        atol = self.tol.angle
+        lo, hi = float(A[0]), float(B[-1])
+        ev = self.evaluate(0.5 * (A[S] + B[S]))
+        found = self._find_chains(ev)
+        ok = np.zeros(S.size, dtype=bool)
+        if found is not None:
+            ok, mem_r, mem_p, link_r, link_lo, link_hi, link_keys = found
+            ok &= ~no_skip[S]
+            j = S  # the slab of each row
+            f_end = np.full(S.size, N, dtype=np.int64)
+            b_start = np.zeros(S.size, dtype=np.int64)
+            # the chain's pairs: their next event after the slab, their last one at or before it
+            pair = self._cols[mem_p].astype(np.int64)
+            jm = j[mem_r]
+            if okey.size:
+                i = np.searchsorted(okey, pair * (N + 1) + jm + 1)
+                i_ok = i < okey.size
+                hit = np.zeros(i.size, dtype=bool)
+                hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
+                np.minimum.at(f_end, mem_r[hit], okey[i[hit]] % (N + 1))
+                i = np.searchsorted(okey, pair * (N + 1) + jm, side="right") - 1
+                i_ok = i >= 0
+                hit = np.zeros(i.size, dtype=bool)
+                hit[i_ok] = okey[i[i_ok]] // (N + 1) == pair[i_ok]
+                np.maximum.at(b_start, mem_r[hit], okey[i[hit]] % (N + 1))
+            # slabs that are never covered end the runs
+            if ns.size:
+                i = np.searchsorted(ns, j, side="right")
+                has = i < ns.size
+                f_end[has] = np.minimum(f_end[has], ns[i[has]])
+                i = np.searchsorted(ns, j, side="left") - 1
+                has = i >= 0
+                b_start[has] = np.maximum(b_start[has], ns[i[has]] + 1)
+            # the links' curves meeting: a meeting within the tolerance of a slab breaks that slab
+            all_link_r = link_r
+            if link_r.size:
+                # links whose curves stay apart over the whole run need no roots
+                mid = 0.5 * (A[j] + B[j])
+                reach = np.maximum(mid - A[b_start], B[f_end - 1] - mid)[link_r] + 4 * atol
+                near = self._clear_radius(*link_keys, mid[link_r]) <= reach
+                near &= ok[link_r]
+                link_r = link_r[near]
+                R = self._crossing_roots(self._codes_of(link_keys[0][near], link_keys[1][near]))
+            if link_r.size:
+                a0 = lo - 2 * atol
+                t = a0 + np.mod(R - a0, 2 * math.pi)
+                lr = np.broadcast_to(link_r[:, None], t.shape)
+                real = np.isfinite(t) & (t <= hi + 2 * atol)
+                t, lr = t[real], lr[real]
+                k_from = np.searchsorted(B, t - atol, side="left")
+                k_to = np.searchsorted(A, t + atol, side="right") - 1
+                jr = j[lr]
+                after = k_from > jr
+                before = k_to < jr
+                np.minimum.at(f_end, lr[after], k_from[after])
+                np.maximum.at(b_start, lr[before], k_to[before] + 1)
+                ok[lr[~after & ~before]] = False
+            ok &= (b_start <= j) & (j < f_end)
+            rows = np.flatnonzero(ok)
+            if rows.size:
+                cnt = np.zeros(N + 1, dtype=np.int64)
+                np.add.at(cnt, b_start[rows], 1)
+                np.add.at(cnt, f_end[rows], -1)
+                covered |= np.cumsum(cnt)[:N] > 0
+                np.add.at(inner, b_start[rows] + 1, 1)
+                np.add.at(inner, f_end[rows], -1)
+                # the run's two ends: covered there too when the chain still holds at them
+                chain = (mem_r, mem_p, all_link_r, link_lo, link_hi, ev[3], ev[4])
+                ends = [A[b_start], B[f_end - 1]]
+                for e, holds in zip(ends, self._chain_holds(ok, chain, ends)):
+                    self.empty_at.update(e[holds].tolist())
+        return ok, ev
 
     def _chain_cover(self, ev, A: np.ndarray, B: np.ndarray):
         """Slabs whose segment is blocked all through: ``(covered, closed_a, closed_b)`` per slab.
