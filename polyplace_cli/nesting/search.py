@@ -1,6 +1,6 @@
 """The search over the heuristic, within the budget, keeping the best layout.
 
-Three kinds of moves, drawn from one seeded ``random.Random``:
+Four kinds of moves, drawn from one seeded ``random.Random``:
 
 - *order moves* change what the heuristic is given: swap two items of the
   order, move one, or force one item's orientation (or free it again). The
@@ -20,10 +20,18 @@ Three kinds of moves, drawn from one seeded ``random.Random``:
   them; one deterministic pass starts the search, randomized ones (GRASP)
   take up to ``GRASP_SHARE`` of the evaluations. Exact fits come from these
   (the jigsaws dighe1/dighe2 pack to their optimum).
+- *squeezes*, on a strip of one rectangle, up to ``SQUEEZE_SHARE`` of the
+  evaluations: push the best layout's parts inside a slightly shorter length,
+  which makes some overlap, and let the separator (separate.py) move them
+  until none does. The parts may overlap on the way, so a squeeze reaches
+  layouts that no sequence of overlap-free moves from a bottom-left layout
+  does; the result is taken only when every part passes the placer's
+  overlap rule (the checker's).
 
-Every question to the solver is counted (``Budget``); the search stops at a
-question, never inside one, and the candidate in progress is dropped, so the
-best layout is always complete. Time decides only when to stop.
+Every question to the solver, and every move of the separator, is counted
+(``Budget``); the search stops at one, never inside one, and the candidate in
+progress is dropped, so the best layout is always complete. Time decides
+only when to stop.
 """
 
 from __future__ import annotations
@@ -32,10 +40,13 @@ import random
 from dataclasses import dataclass, replace
 from typing import Callable
 
+import numpy as np
+
 from .budget import Budget, Exhausted
-from .construct import Engine, LayoutState
+from .construct import Engine, LayoutState, Placed
 from .items import Item
 from .prefix import Prefix
+from .separate import Piece, Separator
 
 __all__ = ["Progress", "Search", "score"]
 
@@ -53,6 +64,11 @@ GRASP_NOISE = 0.3
 GREEDY_COST = 300
 #: the search ends after this many moves in a row that asked the solver nothing
 IDLE_MOVES = 200
+#: share of the search's evaluations that squeezing the strip may take
+SQUEEZE_SHARE = 0.5
+#: the squeeze's first (and largest) share of the length, and its least
+SQUEEZE_START = 0.02
+SQUEEZE_LEAST = 0.0005
 
 
 @dataclass(frozen=True)
@@ -133,6 +149,9 @@ class Search:
         self.partial: LayoutState | None = None
         #: per move kind: [moves, improvements of the best, evaluations spent]
         self.stats: dict[str, list[int]] = {}
+        self._pieces: dict = {}  # (type, orientations) -> compaction.Piece
+        self._tables: dict = {}  # the separator's pair tables, kept for the run
+        self._squeeze = SQUEEZE_START
 
     # -- reporting ----------------------------------------------------------
     def _report(self, phase: str, state: LayoutState, improved: bool = False) -> None:
@@ -280,6 +299,83 @@ class Search:
         state = self._repair(state, removed, None)
         return state is not None and self._offer(state)
 
+    # -- overlap minimization ------------------------------------------------------
+    def _separable(self) -> bool:
+        """A strip of one rectangular piece holding every part: what the separator works in."""
+        best = self.best
+        if best is None or len(best.sheets) != 1 or best.unplaced or not best.sheets[0].kind.is_strip:
+            return False
+        cs = best.sheets[0].containers()
+        return len(cs) == 1 and not cs[0].holes and len(best.sheets[0].placed) > 1
+
+    def _piece(self, ptype, orientations: tuple) -> Piece:
+        key = (ptype.index, orientations)
+        got = self._pieces.get(key)
+        if got is None:
+            pip = self.engine.placer.part_in_part
+            shapes = tuple(ptype.oriented(o).to_shapely() for o in orientations)
+            grown = shapes
+            if ptype.spacing > 0 or not pip:
+                grown = tuple((ptype.grown(o) if ptype.spacing > 0 else ptype.oriented(o)) for o in orientations)
+                grown = tuple((g if pip else g.without_holes()).to_shapely() for g in grown)
+            got = self._pieces[key] = Piece.of(shapes, grown)
+        return got
+
+    def _verified(self, state: LayoutState) -> bool:
+        sheet = state.sheets[0]
+        container = sheet.containers()[0]
+        grown = [p.grown for p in sheet.placed]
+        for k, p in enumerate(sheet.placed):
+            if self.engine.placer.problem(p.shape, container, tuple(grown[:k] + grown[k + 1:])) is not None:
+                self.stats.setdefault("compaction rejected", [0, 0, 0])[0] += 1
+                return False
+        return True
+
+    def _squeeze_strip(self) -> bool:
+        """Squeeze the best strip layout shorter and separate the overlaps that makes (separate.py).
+
+        The squeeze starts at ``SQUEEZE_START`` of the length, halves after
+        each failure down to ``SQUEEZE_LEAST``, and grows again by half after
+        a success; parts past the shorter length are pushed back inside it.
+        """
+        best = self.best
+        sheet = best.sheets[0]
+        container = sheet.containers()[0]
+        placed = list(sheet.placed)
+        types = self.engine.types
+        pieces, orient, pos, orients = [], [], [], []
+        for p in placed:
+            ptype = types[p.item.type]
+            opts = list(self.engine.placer.distinct(ptype, ptype.orientations)) if ptype.orientations else []
+            if p.orientation not in opts:
+                opts.insert(0, p.orientation)
+            opts = tuple(opts)
+            pieces.append(self._piece(ptype, opts))
+            orients.append(opts)
+            orient.append(opts.index(p.orientation))
+            pos.append((p.x, p.y))
+        length = self.best_score[1]
+        limit = length * (1.0 - self._squeeze * self.rng.uniform(0.5, 1.0))
+        pos = [(x - max(0.0, p.far - limit), y) for (x, y), p in zip(pos, placed)]
+        sep = Separator(pieces, container.bounds, self.rng, lambda: self.budget.tick(True), 0.25 * self.tol,
+                        self._tables)
+        sep.load(orient, pos)
+        if not sep.separate(limit):
+            self._squeeze = max(SQUEEZE_LEAST, self._squeeze * 0.5)
+            return False
+        records = []
+        for p, opts, o, (x, y) in zip(placed, orients, sep.orient, sep.pos):
+            ptype = types[p.item.type]
+            ori = opts[int(o)]
+            shape = ptype.oriented(ori).translated(float(x), float(y))
+            grown = ptype.grown(ori).translated(float(x), float(y)) if ptype.spacing > 0 else shape
+            records.append(Placed(p.item, ori, float(x), float(y), float(x) + ptype.xmax(ori), 0, shape, grown))
+        state = LayoutState((replace(sheet.with_placed(records), failed=frozenset()),), best.unplaced)
+        if not self._verified(state):
+            return False
+        self._squeeze = min(SQUEEZE_START, self._squeeze * 1.5)
+        return self._offer(state)
+
     # -- the contact greedy --------------------------------------------------------
     def _contact(self, sheet, rec) -> float:
         """Share of the placed part's outline lying on the container's or a placed part's boundary."""
@@ -388,6 +484,10 @@ class Search:
                     improved = self._offer(g.final)
                     if not less(current_score, s, self.tol):
                         current, current_score = g, s
+                elif (self.strip and self.stats.get("squeeze", [0, 0, 0])[2]
+                      <= SQUEEZE_SHARE * (self.budget.count - search_start) and self._separable()):
+                    kind = "squeeze"
+                    improved = self._squeeze_strip()
                 elif r < ORDER_SHARE:
                     kind = "order"
                     g = self._mutate(current.genome)

@@ -1,0 +1,138 @@
+"""The squeeze of a strip: convex pieces, their penetration, and the separator, against shapely."""
+
+from __future__ import annotations
+
+import math
+import random
+
+import numpy as np
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from polyplace_cli.geometry import Shape
+from polyplace_cli.model import NestOptions, Part, Sheet
+from polyplace_cli.nesting.budget import Budget
+from polyplace_cli.nesting.budget import Exhausted
+from polyplace_cli.nesting.construct import LayoutState, SheetState
+from polyplace_cli.nesting.convex import PairTable, convex_pieces
+from polyplace_cli.nesting.core import _setup
+from polyplace_cli.nesting.placer import Candidate
+from polyplace_cli.nesting.search import Search, score
+from polyplace_cli.nesting.separate import Piece, Separator
+
+from shapes import frame, l_shape, star_polygons
+
+
+def _union(pieces):
+    return shapely.union_all([shapely.Polygon(p) for p in pieces])
+
+
+@settings(max_examples=60, deadline=None)
+@given(star_polygons())
+def test_convex_pieces_tile_the_polygon(shape):
+    poly = shape.to_shapely()
+    pieces = convex_pieces(poly)
+    polys = [shapely.Polygon(p) for p in pieces]
+    for p in polys:
+        assert p.convex_hull.area - p.area <= 1e-9 * poly.area
+    # they cover it, and do not overlap each other (their areas add up to its area)
+    assert abs(_union(pieces).symmetric_difference(poly).area) <= 1e-9 * poly.area
+    assert abs(sum(p.area for p in polys) - poly.area) <= 1e-9 * poly.area
+
+
+def test_convex_pieces_leave_a_hole_empty():
+    poly = frame(10, 4).to_shapely()
+    pieces = convex_pieces(poly)
+    assert abs(_union(pieces).area - poly.area) < 1e-9
+    assert not _union(pieces).contains(shapely.Point(5, 5))
+
+
+@settings(max_examples=60, deadline=None)
+@given(star_polygons(), star_polygons(), st.lists(st.tuples(st.floats(-6, 6), st.floats(-6, 6)),
+                                                  min_size=1, max_size=8))
+def test_penetration_is_positive_exactly_where_shapely_sees_an_overlap(a, b, shifts):
+    A, B = a.to_shapely(), b.to_shapely()
+    table = PairTable(convex_pieces(A), convex_pieces(B))
+    d = np.array(shifts, dtype=float)
+    depth = table.depth(d)
+    for (dx, dy), dep in zip(shifts, depth):
+        area = shapely.intersection(shapely.affinity.translate(A, dx, dy), B).area
+        if area > 1e-6:
+            assert dep > 0
+        if area < 1e-12:
+            assert dep <= 1e-5
+
+
+def test_penetration_of_two_squares_is_their_overlap_along_the_shallow_axis():
+    sq = Shape.rectangle(0, 0, 2, 2).to_shapely()
+    t = PairTable(convex_pieces(sq), convex_pieces(sq))
+    got = t.depth(np.array([[1.5, 0.0], [2.0, 0.5], [1.9, 1.0], [3.0, 0.0]]))
+    assert np.allclose(got, [0.5, 0.0, 0.1, 0.0])  # exact touching (2.0) is no overlap
+
+
+def test_parts_touching_along_a_slanted_edge_do_not_overlap():
+    """Regression: the squeeze of shapes1 never succeeded. Parts that touch along an edge that
+    is not axis-parallel meet at a rounding error's depth, and every such pair counted as an
+    overlap that no move could remove."""
+    c, s = math.cos(0.5), math.sin(0.5)
+    rot = np.array([[c, -s], [s, c]])
+    tri = Shape(np.array([(0, 0), (3, 0), (0, 3)], float) @ rot.T)
+    other = Shape(np.array([(3, 0), (3, 3), (0, 3)], float) @ rot.T)
+    t = PairTable(convex_pieces(tri.to_shapely()), convex_pieces(other.to_shapely()))
+    assert t.depth(np.zeros((1, 2)), zero=1e-9)[0] == 0.0
+
+
+def test_the_separator_resolves_a_squeezed_row_of_squares():
+    sq = Shape.rectangle(0, 0, 1, 1).to_shapely()
+    piece = Piece.of((sq,), (sq,))
+    ticks = []
+    sep = Separator([piece] * 4, (0.0, 0.0, 100.0, 1.0), random.Random(0), lambda: ticks.append(1), 1e-9)
+    sep.load([0, 0, 0, 0], [(0.0, 0.0), (0.6, 0.0), (1.2, 0.0), (1.8, 0.0)])
+    assert sep.total() > 0
+    assert sep.separate(4.3)
+    boxes = [shapely.box(x, y, x + 1, y + 1) for x, y in sep.pos]
+    for i in range(4):
+        assert 0 <= sep.pos[i][0] and sep.pos[i][0] + 1 <= 4.3 + 1e-12
+        for j in range(i):
+            assert shapely.intersection(boxes[i], boxes[j]).area <= 1e-9
+    assert ticks  # every move is counted on the budget
+
+
+def test_the_squeeze_shortens_a_loose_strip_layout():
+    """Parts spread along a strip with gaps between them: squeezing must close the gaps, and
+    every layout it offers passes the placer's overlap rule."""
+    ell, sq = l_shape(4, 2), Shape.rectangle(0, 0, 2, 2)
+    parts = [Part("ell", "ell.dxf", ell, ell.area, quantity=3), Part("sq", "sq.dxf", sq, sq.area, quantity=3)]
+    sheets = [Sheet.parse_spec("strip:4")]
+    options = NestOptions(evaluations=400, seed=0)
+    budget = Budget(400)
+    types, items, engine = _setup(sheets, parts, options, budget)
+    search = Search(engine, items, budget, 0)
+    kind = engine.stock.kinds[0]
+    sheet = SheetState(kind, 1, kind.strip_length)
+    x = 0.0
+    for it in items:  # a loose row: one part after another, a gap of 0.15 between them
+        pt = types[it.type]
+        o = pt.orientations[0]
+        b = pt.oriented(o).bounds
+        sheet = engine._place(sheet, pt, it, Candidate(o, x - b[0], -b[1], x - b[0] + b[2], 0.0, 0))
+        x += b[2] - b[0] + 0.15
+    state = LayoutState((sheet,))
+    search.best, search.best_score = state, score(state, True)
+    loose = search.best_score[1]
+    improved = 0
+    for _ in range(20):
+        try:
+            improved += bool(search._squeeze_strip())
+        except Exhausted:
+            break
+    assert improved
+    assert search.best_score[1] < loose - 0.5
+    placed = list(search.best.sheets[0].placed)
+    assert len(placed) == len(items)
+    for i, p in enumerate(placed):
+        for q in placed[:i]:
+            assert shapely.intersection(p.shape.to_shapely(), q.shape.to_shapely()).area <= 1e-9
+        b = p.shape.bounds
+        assert b[1] >= -1e-9 and b[3] <= 4 + 1e-9 and b[0] >= -1e-9
