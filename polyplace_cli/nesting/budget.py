@@ -1,7 +1,8 @@
 """The budget of a run: evaluations counted, an optional deadline, an external stop.
 
-One *evaluation* is one question to the solver, counted over the whole run
-(the constructive pass included). The count is the clock of the search: a
+One *evaluation* is one question to the solver, or one move of the
+separator in a squeeze (separate.py), counted over the whole run (the
+constructive pass included). The count is the clock of the search: a
 run limited by ``evaluations`` stops at exactly the same question whatever
 the machine's load, and a time-limited run reports the count it reached, so
 rerunning with ``evaluations`` set to that count stops at the same question

@@ -69,6 +69,9 @@ SQUEEZE_SHARE = 0.5
 #: the squeeze's first (and largest) share of the length, and its least
 SQUEEZE_START = 0.02
 SQUEEZE_LEAST = 0.0005
+#: the separator keeps dense n x n matrices of overlaps and weights: 400 parts are 2.6 MB of them,
+#: 10,000 would be 1.6 GB, so longer strips are not squeezed
+SQUEEZE_MAX_PARTS = 400
 
 
 @dataclass(frozen=True)
@@ -306,7 +309,7 @@ class Search:
         if best is None or len(best.sheets) != 1 or best.unplaced or not best.sheets[0].kind.is_strip:
             return False
         cs = best.sheets[0].containers()
-        return len(cs) == 1 and not cs[0].holes and len(best.sheets[0].placed) > 1
+        return len(cs) == 1 and not cs[0].holes and 1 < len(best.sheets[0].placed) <= SQUEEZE_MAX_PARTS
 
     def _piece(self, ptype, orientations: tuple) -> Piece:
         key = (ptype.index, orientations)

@@ -89,6 +89,7 @@ class Separator:
 
     # -- state ----------------------------------------------------------------
     def load(self, orient, pos) -> None:
+        """Put the parts at orientation indices ``orient`` and translations ``pos``."""
         self.orient = np.array(orient, dtype=int)
         self.pos = np.array(pos, dtype=float)
         for i in range(len(self.pieces)):
@@ -117,9 +118,11 @@ class Separator:
         return (x0 - b[0], y0 - b[1], x_limit - b[2], y1 - b[3])
 
     def colliding(self) -> list[int]:
+        """The parts that overlap another."""
         return [int(i) for i in np.flatnonzero(self.overlap.sum(axis=1) > 0)]
 
     def total(self) -> float:
+        """The summed penetration of every overlapping pair (unweighted)."""
         return float(self.overlap.sum()) / 2
 
     # -- evaluation -----------------------------------------------------------
@@ -135,7 +138,7 @@ class Separator:
         meet = ((cb[:, None, 0] < B[None, :, 2]) & (B[None, :, 0] < cb[:, None, 2])
                 & (cb[:, None, 1] < B[None, :, 3]) & (B[None, :, 1] < cb[:, None, 3]))
         meet[:, i] = False
-        area = np.zeros((k, n))
+        pen = np.zeros((k, n))
         js = np.flatnonzero(meet.any(axis=0))
         if len(js):
             # every neighbour's table at once: its axes' gaps moved by where it is
@@ -150,10 +153,10 @@ class Separator:
             sv = cand @ N
             per = np.minimum.reduceat(np.minimum(c1 + sv, c2 - sv), starts, axis=1)
             per = np.where(per > self.zero, per, 0.0)
-            area[:, js] = np.add.reduceat(per, owner, axis=1) * meet[:, js]
+            pen[:, js] = np.add.reduceat(per, owner, axis=1) * meet[:, js]
         if raw:
-            return area
-        return area @ self.weights[i]
+            return pen
+        return pen @ self.weights[i]
 
     # -- one move ---------------------------------------------------------------
     def _set(self, i: int, o: int, p) -> None:
@@ -199,11 +202,13 @@ class Separator:
 
     # -- the separation ----------------------------------------------------------
     def _grow_weights(self) -> None:
+        """Pairs still in collision weigh more (the deeper, the more); the others relax towards 1."""
         ov = self.overlap
         hit = ov > 0
         if hit.any():
             rel = ov / max(float(ov.max()), 1e-300)
-            self.weights = np.where(hit, self.weights * (WEIGHT_GROWTH + rel), np.maximum(1.0, self.weights * WEIGHT_DECAY))
+            self.weights = np.where(hit, self.weights * (WEIGHT_GROWTH + rel),
+                                    np.maximum(1.0, self.weights * WEIGHT_DECAY))
 
     def separate(self, x_limit: float) -> bool:
         """Move parts until none overlaps (True) or the strikes run out (False, best state kept)."""
