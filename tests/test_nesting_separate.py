@@ -136,3 +136,22 @@ def test_the_squeeze_shortens_a_loose_strip_layout():
             assert shapely.intersection(p.shape.to_shapely(), q.shape.to_shapely()).area <= 1e-9
         b = p.shape.bounds
         assert b[1] >= -1e-9 and b[3] <= 4 + 1e-9 and b[0] >= -1e-9
+
+
+def test_a_strip_of_more_parts_than_the_separator_takes_is_not_squeezed(monkeypatch):
+    """The separator's overlap and weight matrices are n x n: past SQUEEZE_MAX_PARTS the search
+    leaves squeezes out (10,000 parts would be 1.6 GB) and runs its other moves."""
+    from polyplace_cli.nesting import search as search_mod
+
+    calls = []
+    monkeypatch.setattr(Search, "_squeeze_strip", lambda self: calls.append(len(self.best.sheets[0].placed)))
+    sq = Shape.rectangle(0, 0, 2, 2)
+    parts = [Part("sq", "sq.dxf", sq, sq.area, quantity=5)]
+    for limit, squeezed in ((4, False), (5, True)):
+        calls.clear()
+        monkeypatch.setattr(search_mod, "SQUEEZE_MAX_PARTS", limit)
+        budget = Budget(60)
+        types, items, engine = _setup([Sheet.parse_spec("strip:3")], parts, NestOptions(evaluations=60), budget)
+        Search(engine, items, budget, 0).run(tuple((it, -1) for it in items))
+        assert bool(calls) is squeezed
+        assert all(n == 5 for n in calls)
