@@ -115,6 +115,12 @@ class Engine:
         rec = Placed(item, o, cand.x, cand.y, cand.far, cand.container, shape, grown)
         return sheet.plus(rec)
 
+    def place_at(self, sheet: SheetState, item: Item, o: Orientation, x: float, y: float) -> SheetState:
+        """``sheet`` with ``item`` placed at orientation ``o``, reference point ``(x, y)`` (not checked)."""
+        ptype = self.types[item.type]
+        b = ptype.oriented(o).bounds
+        return self._place(sheet, ptype, item, Candidate(o, x, y, x + b[2], y + b[1], 0))
+
     def _best_on(self, sheet: SheetState, ptype: PartType, orientations, hard: bool) -> Candidate | None:
         if not sheet.placed:
             key = (sheet.kind.index, sheet.bound, ptype.index, _okey(orientations))

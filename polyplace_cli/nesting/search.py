@@ -43,7 +43,7 @@ from typing import Callable
 import numpy as np
 
 from .budget import Budget, Exhausted
-from .construct import Engine, LayoutState, Placed
+from .construct import Engine, LayoutState
 from .items import Item
 from .prefix import Prefix
 from .separate import Piece, Separator
@@ -152,7 +152,7 @@ class Search:
         self.partial: LayoutState | None = None
         #: per move kind: [moves, improvements of the best, evaluations spent]
         self.stats: dict[str, list[int]] = {}
-        self._pieces: dict = {}  # (type, orientations) -> compaction.Piece
+        self._pieces: dict = {}  # (type, orientations) -> separate.Piece
         self._tables: dict = {}  # the separator's pair tables, kept for the run
         self._squeeze = SQUEEZE_START
 
@@ -325,12 +325,13 @@ class Search:
         return got
 
     def _verified(self, state: LayoutState) -> bool:
+        """Every part of the one strip passes the placer's overlap rule against all the others."""
         sheet = state.sheets[0]
         container = sheet.containers()[0]
         grown = [p.grown for p in sheet.placed]
         for k, p in enumerate(sheet.placed):
             if self.engine.placer.problem(p.shape, container, tuple(grown[:k] + grown[k + 1:])) is not None:
-                self.stats.setdefault("compaction rejected", [0, 0, 0])[0] += 1
+                self.stats.setdefault("squeeze rejected", [0, 0, 0])[0] += 1
                 return False
         return True
 
@@ -366,14 +367,10 @@ class Search:
         if not sep.separate(limit):
             self._squeeze = max(SQUEEZE_LEAST, self._squeeze * 0.5)
             return False
-        records = []
+        squeezed = replace(sheet.with_placed(()), failed=frozenset())
         for p, opts, o, (x, y) in zip(placed, orients, sep.orient, sep.pos):
-            ptype = types[p.item.type]
-            ori = opts[int(o)]
-            shape = ptype.oriented(ori).translated(float(x), float(y))
-            grown = ptype.grown(ori).translated(float(x), float(y)) if ptype.spacing > 0 else shape
-            records.append(Placed(p.item, ori, float(x), float(y), float(x) + ptype.xmax(ori), 0, shape, grown))
-        state = LayoutState((replace(sheet.with_placed(records), failed=frozenset()),), best.unplaced)
+            squeezed = self.engine.place_at(squeezed, p.item, opts[int(o)], float(x), float(y))
+        state = LayoutState((squeezed,), best.unplaced)
         if not self._verified(state):
             return False
         self._squeeze = min(SQUEEZE_START, self._squeeze * 1.5)

@@ -79,8 +79,7 @@ class Separator:
         self.zero = zero  # a penetration this deep counts as touching (a fraction of the tolerance)
         self.tables = {} if tables is None else tables  # (piece, o, piece, o) -> PairTable, kept by the caller
         n = len(pieces)
-        self.bounds = [p.bounds for p in pieces]
-        self.size = np.array([max(b[0, 2] - b[0, 0], b[0, 3] - b[0, 1]) for b in self.bounds])
+        self.size = np.array([max(b[0, 2] - b[0, 0], b[0, 3] - b[0, 1]) for b in (p.bounds for p in pieces)])
         self.weights = np.ones((n, n))
         self.orient = np.zeros(n, dtype=int)
         self.pos = np.zeros((n, 2))
@@ -113,7 +112,7 @@ class Separator:
 
     def limits(self, i: int, o: int, x_limit: float) -> tuple[float, float, float, float]:
         """The translations keeping part ``i`` at orientation ``o`` inside the box cut at ``x_limit``."""
-        b = self.bounds[i][o]
+        b = self.pieces[i].bounds[o]
         x0, y0, _x1, y1 = self.box
         return (x0 - b[0], y0 - b[1], x_limit - b[2], y1 - b[3])
 
@@ -132,7 +131,7 @@ class Separator:
         Returns (k, n) penetrations (``raw``) or, by default, the (k,) weighted sums.
         """
         k, n = len(cand), len(self.pieces)
-        b = self.bounds[i][o]
+        b = self.pieces[i].bounds[o]
         cb = np.column_stack([cand[:, 0] + b[0], cand[:, 1] + b[1], cand[:, 0] + b[2], cand[:, 1] + b[3]])
         B = self._boxes
         meet = ((cb[:, None, 0] < B[None, :, 2]) & (B[None, :, 0] < cb[:, None, 2])
