@@ -6,7 +6,9 @@ import math
 import random
 
 import numpy as np
+import pytest
 import shapely
+import shapely.affinity
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -54,6 +56,9 @@ def test_convex_pieces_leave_a_hole_empty():
 def test_penetration_is_positive_exactly_where_shapely_sees_an_overlap(a, b, shifts):
     A, B = a.to_shapely(), b.to_shapely()
     table = PairTable(convex_pieces(A), convex_pieces(B))
+    # GEOS 3.14 gives an empty intersection of two overlapping triangles when one is shifted by
+    # 1.4e-135 (the oracle's fault, found by hypothesis): shifts on a 1e-6 grid
+    shifts = [(round(dx, 6), round(dy, 6)) for dx, dy in shifts]
     d = np.array(shifts, dtype=float)
     depth = table.depth(d)
     for (dx, dy), dep in zip(shifts, depth):
@@ -81,6 +86,51 @@ def test_parts_touching_along_a_slanted_edge_do_not_overlap():
     other = Shape(np.array([(3, 0), (3, 3), (0, 3)], float) @ rot.T)
     t = PairTable(convex_pieces(tri.to_shapely()), convex_pieces(other.to_shapely()))
     assert t.depth(np.zeros((1, 2)), zero=1e-9)[0] == 0.0
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(star_polygons(), min_size=2, max_size=5), st.integers(0, 2**32 - 1))
+def test_the_kernel_gives_the_dense_penetration_of_every_pair(shapes, seed):
+    """penetration.py skips pairs whose boxes miss and stops at the first separating axis; the
+    dense PairTable (every axis of every piece pair) is the reference, and shapely says where
+    the parts overlap. The weighted sums stop at the best candidate so far, never below it."""
+    rng = np.random.default_rng(seed)
+    polys = [s.to_shapely() for s in shapes]
+    grown = [p.buffer(0.3, join_style="mitre") for p in polys]
+    pieces = [Piece.of((p,), (g,)) for p, g in zip(polys, grown)]
+    n = len(pieces)
+    sep = Separator(pieces, (-50.0, -50.0, 50.0, 50.0), random.Random(seed), lambda: None, 1e-9)
+    pos = rng.uniform(-4, 4, size=(n, 2))
+    sep.load([0] * n, pos)
+    tables = {(i, j): PairTable(pieces[i].convex[0], pieces[j].gconvex[0]) for i in range(n) for j in range(n)}
+    ref = np.array([[tables[i, j].depth((pos[i] - pos[j])[None], zero=1e-9)[0] if i != j else 0.0
+                     for j in range(n)] for i in range(n)])
+    assert np.allclose(sep.overlap, np.maximum(ref, ref.T), rtol=1e-12, atol=1e-12)  # either part's spacing
+    for i in range(n):  # the mover at many places against the others where they are
+        for c in rng.uniform(-7, 7, size=(20, 2)):
+            row = sep._row(i, 0, c)
+            for j in range(n):
+                if i == j:
+                    continue
+                d = tables[i, j].depth((c - pos[j])[None], zero=1e-9)[0]
+                assert row[j] == pytest.approx(d, rel=1e-12, abs=1e-12)
+                inter = shapely.intersection(shapely.affinity.translate(polys[i], *c),
+                                             shapely.affinity.translate(grown[j], *pos[j])).area
+                if inter > 1e-6:
+                    assert d > 0
+    sep.weights = rng.uniform(1, 3, size=(n, n))
+    cand = rng.uniform(-3, 3, size=(30, 2))  # mostly overlapping several parts
+    got = sep._weighted(0, cand, np.zeros(30, dtype=np.int64), np.inf)
+    dense = np.array([sum(sep.weights[0, j] * tables[0, j].depth((c - pos[j])[None], zero=1e-9)[0]
+                          for j in range(1, n)) for c in cand])
+    best = np.inf
+    for g, d in zip(got, dense):
+        if d < best:  # complete: exact
+            assert g == pytest.approx(d, rel=1e-12, abs=1e-12)
+            best = d
+        else:  # may have stopped early, at no less than the best so far
+            assert best - 1e-12 <= g <= d + 1e-12
+    assert int(np.argmin(got)) == int(np.argmin(dense))
 
 
 def test_the_separator_resolves_a_squeezed_row_of_squares():

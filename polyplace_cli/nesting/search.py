@@ -46,6 +46,7 @@ from .budget import Budget, Exhausted
 from .construct import Engine, LayoutState
 from .items import Item
 from .prefix import Prefix
+from .penetration import PairStore
 from .separate import Piece, Separator
 
 __all__ = ["Progress", "Search", "score"]
@@ -153,7 +154,7 @@ class Search:
         #: per move kind: [moves, improvements of the best, evaluations spent]
         self.stats: dict[str, list[int]] = {}
         self._pieces: dict = {}  # (type, orientations) -> separate.Piece
-        self._tables: dict = {}  # the separator's pair tables, kept for the run
+        self._store = PairStore()  # the separator's part kinds and pair tables, kept for the run
         self._squeeze = SQUEEZE_START
 
     # -- reporting ----------------------------------------------------------
@@ -362,7 +363,7 @@ class Search:
         limit = length * (1.0 - self._squeeze * self.rng.uniform(0.5, 1.0))
         pos = [(x - max(0.0, p.far - limit), y) for (x, y), p in zip(pos, placed)]
         sep = Separator(pieces, container.bounds, self.rng, lambda: self.budget.tick(True), 0.25 * self.tol,
-                        self._tables)
+                        self._store)
         sep.load(orient, pos)
         if not sep.separate(limit):
             self._squeeze = max(SQUEEZE_LEAST, self._squeeze * 0.5)

@@ -11,7 +11,8 @@ shorter one.
 
 The overlap of two parts is the summed penetration depth of their convex
 pieces (convex.py): zero exactly when they do not overlap, touching allowed,
-and cheap enough in numpy for hundreds of candidate positions per move.
+and cheap enough, in a compiled kernel (penetration.py), for dozens of
+candidate positions per move and thousands of moves a second.
 Nothing here is trusted: the caller verifies every part of a separated
 layout with the nesting's own overlap rule before it takes it. The
 separator knows nothing of the search; it sees shapes, a box, a random
@@ -26,7 +27,8 @@ from typing import Callable
 
 import numpy as np
 
-from .convex import PairTable, convex_pieces
+from .convex import convex_pieces
+from .penetration import PairStore, raw, weighted
 
 __all__ = ["Piece", "Separator"]
 
@@ -67,24 +69,29 @@ class Separator:
     """Parts ``pieces`` at orientation indices ``orient`` and translations ``pos`` in ``box``.
 
     ``zero``: a penetration up to this depth is touching (rounding), not overlap.
+    ``store``: the part kinds and pair tables (penetration.py), kept by the caller between runs.
     """
 
     def __init__(self, pieces: list[Piece], box: tuple[float, float, float, float],
-                 rng: random.Random, tick: Callable[[], None], zero: float, tables: dict | None = None):
+                 rng: random.Random, tick: Callable[[], None], zero: float, store: PairStore | None = None):
         self.pieces = pieces
         self.box = box
         self.rng = rng
         self.nrng = np.random.default_rng(rng.getrandbits(64))
         self.tick = tick
         self.zero = zero  # a penetration this deep counts as touching (a fraction of the tolerance)
-        self.tables = {} if tables is None else tables  # (piece, o, piece, o) -> PairTable, kept by the caller
+        self.store = PairStore() if store is None else store
         n = len(pieces)
         self.size = np.array([max(b[0, 2] - b[0, 0], b[0, 3] - b[0, 1]) for b in (p.bounds for p in pieces)])
+        self.kind_of = [np.array([self.store.kind(p, o) for o in range(len(p.convex))], dtype=np.int64)
+                        for p in pieces]
         self.weights = np.ones((n, n))
         self.orient = np.zeros(n, dtype=int)
+        self.kinds = np.zeros(n, dtype=np.int64)  # each part's kind at its orientation
         self.pos = np.zeros((n, 2))
         self.overlap = np.zeros((n, n))
         self._boxes = np.zeros((n, 4))  # each part's grown box where it is
+        self._missing = np.zeros((64, 2), dtype=np.int64)
 
     # -- state ----------------------------------------------------------------
     def load(self, orient, pos) -> None:
@@ -96,19 +103,13 @@ class Separator:
         n = len(self.pieces)
         self.overlap = np.zeros((n, n))
         for i in range(n):
-            self.overlap[i] = self._against(i, self.orient[i], self.pos[i:i + 1], raw=True)[0]
+            self.overlap[i] = self._row(i, int(self.orient[i]), self.pos[i])
         self.overlap = np.maximum(self.overlap, self.overlap.T)
 
     def _put(self, i: int) -> None:
         o, (x, y) = self.orient[i], self.pos[i]
+        self.kinds[i] = self.kind_of[i][o]
         self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
-
-    def _table(self, i: int, o: int, j: int) -> PairTable:
-        key = (self.pieces[i], o, self.pieces[j], int(self.orient[j]))
-        t = self.tables.get(key)
-        if t is None:
-            t = self.tables[key] = PairTable(self.pieces[i].convex[o], self.pieces[j].gconvex[key[3]])
-        return t
 
     def limits(self, i: int, o: int, x_limit: float) -> tuple[float, float, float, float]:
         """The translations keeping part ``i`` at orientation ``o`` inside the box cut at ``x_limit``."""
@@ -124,44 +125,37 @@ class Separator:
         """The summed penetration of every overlapping pair (unweighted)."""
         return float(self.overlap.sum()) / 2
 
-    # -- evaluation -----------------------------------------------------------
-    def _against(self, i: int, o: int, cand: np.ndarray, raw: bool = False) -> np.ndarray:
-        """Part ``i`` at ``o`` translated by each row of ``cand``: its overlap with every other part.
+    # -- evaluation (penetration.py's kernels) ----------------------------------
+    def _build(self, miss: int) -> None:
+        for a, b in {(int(a), int(b)) for a, b in self._missing[:miss]}:
+            if self.store.table[a, b] < 0:
+                self.store.build(a, b)
 
-        Returns (k, n) penetrations (``raw``) or, by default, the (k,) weighted sums.
-        """
-        k, n = len(cand), len(self.pieces)
-        b = self.pieces[i].bounds[o]
-        cb = np.column_stack([cand[:, 0] + b[0], cand[:, 1] + b[1], cand[:, 0] + b[2], cand[:, 1] + b[3]])
-        B = self._boxes
-        meet = ((cb[:, None, 0] < B[None, :, 2]) & (B[None, :, 0] < cb[:, None, 2])
-                & (cb[:, None, 1] < B[None, :, 3]) & (B[None, :, 1] < cb[:, None, 3]))
-        meet[:, i] = False
-        pen = np.zeros((k, n))
-        js = np.flatnonzero(meet.any(axis=0))
-        if len(js):
-            # every neighbour's table at once: its axes' gaps moved by where it is
-            tabs = [self._table(i, o, int(j)) for j in js]
-            N = np.hstack([t.normals for t in tabs])
-            shift = np.concatenate([self.pos[j] @ t.normals for j, t in zip(js, tabs)])
-            c1 = np.concatenate([t.c1 for t in tabs]) - shift
-            c2 = np.concatenate([t.c2 for t in tabs]) + shift
-            axes = np.cumsum([0] + [len(t.c1) for t in tabs[:-1]])
-            starts = np.concatenate([t.starts + a for t, a in zip(tabs, axes)])
-            owner = np.cumsum([0] + [len(t.starts) for t in tabs[:-1]])
-            sv = cand @ N
-            per = np.minimum.reduceat(np.minimum(c1 + sv, c2 - sv), starts, axis=1)
-            per = np.where(per > self.zero, per, 0.0)
-            pen[:, js] = np.add.reduceat(per, owner, axis=1) * meet[:, js]
-        if raw:
-            return pen
-        return pen @ self.weights[i]
+    def _weighted(self, i: int, cand: np.ndarray, ckind: np.ndarray, bound: float) -> np.ndarray:
+        """(k,) weighted overlaps of part ``i`` at ``cand`` (kinds ``ckind``); sums stop at ``bound``."""
+        st = self.store
+        while True:
+            v, miss = weighted(cand, ckind, i, self.kinds, self.pos, self._boxes, st.bounds.view, *st.arrays(),
+                               self.zero, self.weights[i], bound, self._missing)
+            if not miss:
+                return v
+            self._build(miss)
+
+    def _row(self, i: int, o: int, p) -> np.ndarray:
+        """(n,) penetrations of part ``i`` at orientation ``o`` and translation ``p`` with every other part."""
+        st = self.store
+        while True:
+            row, miss = raw(float(p[0]), float(p[1]), int(self.kind_of[i][o]), i, self.kinds, self.pos, self._boxes,
+                            st.bounds.view, *st.arrays(), self.zero, self._missing)
+            if not miss:
+                return row
+            self._build(miss)
 
     # -- one move ---------------------------------------------------------------
     def _set(self, i: int, o: int, p) -> None:
         self.orient[i], self.pos[i] = o, p
         self._put(i)
-        row = self._against(i, o, np.asarray(p, dtype=float)[None], raw=True)[0]
+        row = self._row(i, o, self.pos[i])
         self.overlap[i, :] = row
         self.overlap[:, i] = row
 
@@ -170,7 +164,7 @@ class Separator:
         self.tick()
         piece, size = self.pieces[i], float(self.size[i])
         o0 = int(self.orient[i])
-        best_o, best_p, best_v = o0, self.pos[i].copy(), np.inf
+        cands, orients = [], []
         for o in range(len(piece.convex)):
             lo_x, lo_y, hi_x, hi_y = self.limits(i, o, x_limit)
             if hi_x < lo_x or hi_y < lo_y:
@@ -182,17 +176,22 @@ class Separator:
             cand = np.clip(np.vstack([self.pos[i][None], g, loc]), (lo_x, lo_y), (hi_x, hi_y))
             if o == o0:
                 cand[0] = self.pos[i]  # staying put is a candidate
-            v = self._against(i, o, cand)
-            k = int(np.argmin(v))
-            if v[k] < best_v:
-                best_o, best_p, best_v = o, cand[k].copy(), float(v[k])
+            cands.append(cand)
+            orients.append(np.full(len(cand), o))
+        if not cands:
+            return
+        cand, orient = np.vstack(cands), np.concatenate(orients)
+        v = self._weighted(i, cand, self.kind_of[i][orient], np.inf)
+        k = int(np.argmin(v))
+        best_o, best_p, best_v = int(orient[k]), cand[k].copy(), float(v[k])
         # a pattern search from the best sample: eight directions at five step lengths at once
         lo_x, lo_y, hi_x, hi_y = self.limits(i, best_o, x_limit)
+        ck = np.full(len(_PATTERN), self.kind_of[i][best_o])
         for _ in range(DESCENT_ROUNDS):
             if best_v <= 0:
                 break
             cand = np.clip(best_p + _PATTERN * size, (lo_x, lo_y), (hi_x, hi_y))
-            v = self._against(i, best_o, cand)
+            v = self._weighted(i, cand, ck, best_v)
             k = int(np.argmin(v))
             if not v[k] < best_v:
                 break

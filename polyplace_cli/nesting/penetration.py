@@ -1,0 +1,193 @@
+"""The separator's overlap measure, compiled: penetration of one part against all the others.
+
+A move of the separator asks, for a few dozen candidate positions of one
+part, its weighted overlap with every other part. In numpy that is a dense
+product over every axis of every convex-piece pair of every neighbour, most
+of which cannot meet. Here the same measure (convex.py: the summed
+penetration depth of convex pieces along their edge normals, zero up to
+``zero``) is a numba kernel that skips what cannot meet and stops early:
+
+- a neighbour whose box does not meet the candidate's is skipped;
+- a pair of pieces whose boxes do not meet is skipped (disjoint boxes mean
+  an edge normal separates the pieces, so its depth is not positive);
+- a piece pair's axes stop at the first one that separates;
+- a candidate stops once its weighted sum reaches the best of the call
+  (``bound``), since every term is non-negative; its value is then a lower
+  bound no smaller than that best, and the argmin is unchanged.
+
+``PairStore`` keeps the part kinds (a part at one orientation) and the pair
+tables between them in flat arrays, built on demand: the kernel reports a
+pair it needs that is not built yet, and the caller builds it and asks again.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from .convex import PairTable
+
+__all__ = ["PairStore"]
+
+
+class _Grow:
+    """A flat float or int array that grows by doubling."""
+
+    def __init__(self, width: int, dtype):
+        self.a = np.zeros((64, width) if width > 1 else 64, dtype=dtype)
+        self.n = 0
+
+    def extend(self, rows: np.ndarray) -> int:
+        start, m = self.n, len(rows)
+        while self.n + m > len(self.a):
+            self.a = np.concatenate([self.a, np.zeros_like(self.a)])
+        self.a[start:start + m] = rows
+        self.n += m
+        return start
+
+    @property
+    def view(self) -> np.ndarray:
+        return self.a[:self.n]
+
+
+class PairStore:
+    """Part kinds (a piece at an orientation) and the pair tables between kinds, for the kernels."""
+
+    def __init__(self):
+        self._kinds: dict = {}  # (piece, o) -> kind
+        self._pieces: list = []  # kind -> (piece, o)
+        self.bounds = _Grow(4, float)  # kind -> the shape's box
+        self.gbounds = _Grow(4, float)  # kind -> the grown shape's box
+        self.table = np.full((0, 0), -1, dtype=np.int64)  # (kind of the mover, kind of the other) -> table
+        self._pp = _Grow(2, np.int64)  # table -> its piece pairs [start, end)
+        self._ppbox = _Grow(4, float)  # piece pair -> the translations whose piece boxes meet (open box)
+        self._axes = _Grow(2, np.int64)  # piece pair -> its axes [start, end)
+        self._ax = _Grow(4, float)  # axis -> nx, ny, c1, c2
+
+    def kind(self, piece, o: int) -> int:
+        key = (piece, o)
+        k = self._kinds.get(key)
+        if k is None:
+            k = self._kinds[key] = len(self._pieces)
+            self._pieces.append(key)
+            self.bounds.extend(piece.bounds[o][None])
+            self.gbounds.extend(piece.gbounds[o][None])
+            n = len(self._pieces)
+            if n > len(self.table):
+                grown = np.full((2 * n, 2 * n), -1, dtype=np.int64)
+                grown[:len(self.table), :len(self.table)] = self.table
+                self.table = grown
+        return k
+
+    def build(self, a: int, b: int) -> None:
+        """The table of kind ``a`` moving against kind ``b`` (its grown shape)."""
+        (pa, oa), (pb, ob) = self._pieces[a], self._pieces[b]
+        P, Q = pa.convex[oa], pb.gconvex[ob]
+        t = PairTable(P, Q)
+        ends = np.append(t.starts[1:], len(t.c1))
+        ax0 = self._ax.extend(np.column_stack([t.normals[0], t.normals[1], t.c1, t.c2]))
+        self._axes.extend(np.column_stack([t.starts, ends]) + ax0)
+        boxes = []
+        for p in P:
+            px0, py0 = p.min(axis=0)
+            px1, py1 = p.max(axis=0)
+            for q in Q:
+                qx0, qy0 = q.min(axis=0)
+                qx1, qy1 = q.max(axis=0)
+                boxes.append((qx0 - px1, qx1 - px0, qy0 - py1, qy1 - py0))
+        pp0 = self._ppbox.extend(np.array(boxes, dtype=float))
+        self.table[a, b] = len(self._pp.view)
+        self._pp.extend(np.array([[pp0, pp0 + len(boxes)]], dtype=np.int64))
+
+    def arrays(self) -> tuple:
+        """What the kernels read, after the last build."""
+        return (self.table, self._pp.view, self._ppbox.view, self._axes.view, self._ax.view)
+
+
+@numba.njit(cache=True, nogil=True)
+def _pair(dx, dy, t, pp, ppbox, axes, ax, zero):
+    """Summed penetration of the pieces of table ``t`` at relative translation (dx, dy)."""
+    pen = 0.0
+    for q in range(pp[t, 0], pp[t, 1]):
+        b = ppbox[q]
+        if dx <= b[0] or dx >= b[1] or dy <= b[2] or dy >= b[3]:
+            continue
+        m = np.inf
+        for a in range(axes[q, 0], axes[q, 1]):
+            s = dx * ax[a, 0] + dy * ax[a, 1]
+            v = min(ax[a, 2] + s, ax[a, 3] - s)
+            if v < m:
+                m = v
+                if m <= zero:
+                    break
+        if m > zero:
+            pen += m
+    return pen
+
+
+@numba.njit(cache=True, nogil=True)
+def weighted(cand, ckind, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w, bound, missing):
+    """(k,) weighted overlaps of part ``mover`` at candidates ``cand`` (kinds ``ckind``) with every other part.
+
+    A candidate's sum stops once it reaches the least complete sum so far (or
+    ``bound``). Returns the number of (mover kind, other kind) pairs found
+    without a table, written to ``missing`` (values then meaningless).
+    """
+    k, n = len(cand), len(kinds)
+    out = np.zeros(k)
+    best = bound
+    nmiss = 0
+    for c in range(k):
+        cx, cy = cand[c, 0], cand[c, 1]
+        kb = bounds[ckind[c]]
+        x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
+        total = 0.0
+        for j in range(n):
+            if j == mover:
+                continue
+            B = boxes[j]
+            if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
+                continue
+            t = table[ckind[c], kinds[j]]
+            if t < 0:
+                if nmiss < len(missing):
+                    missing[nmiss, 0] = ckind[c]
+                    missing[nmiss, 1] = kinds[j]
+                nmiss += 1
+                continue
+            if nmiss:
+                continue
+            total += w[j] * _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
+            if total >= best:
+                break
+        out[c] = total
+        if total < best:
+            best = total
+    if nmiss:
+        return out, min(nmiss, len(missing))
+    return out, 0
+
+
+@numba.njit(cache=True, nogil=True)
+def raw(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, missing):
+    """(n,) penetrations of part ``mover`` at (cx, cy), kind ``ck``, with each other part; and the missing count."""
+    n = len(kinds)
+    out = np.zeros(n)
+    kb = bounds[ck]
+    x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
+    nmiss = 0
+    for j in range(n):
+        if j == mover:
+            continue
+        B = boxes[j]
+        if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
+            continue
+        t = table[ck, kinds[j]]
+        if t < 0:
+            if nmiss < len(missing):
+                missing[nmiss, 0] = ck
+                missing[nmiss, 1] = kinds[j]
+            nmiss += 1
+            continue
+        out[j] = _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
+    return out, min(nmiss, len(missing))
