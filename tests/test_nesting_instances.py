@@ -18,10 +18,11 @@ def _run(instances, name, **options):
 
 
 @pytest.mark.shared
-@pytest.mark.parametrize("name,evaluations", [("dighe1", 300), ("dighe2", 1000)])
+@pytest.mark.parametrize("name,evaluations", [("dighe1", 300), ("dighe2", 10000)])
 def test_jigsaws_pack_to_their_exact_optimum(instances, tmp_path, name, evaluations):
     # pieces that tile a 100 x 100 square: every piece of the tiling is an exact fit. dighe1 falls
-    # to the contact greedy at once; dighe2 to its randomized passes (4 of seeds 0-4 within 1000)
+    # to the contact greedy at once; dighe2 to its randomized passes (seeds 0-4 within 10,000
+    # evaluations, most of which are the separator's cheap moves: about 2 s)
     lay = _run(instances, name, evaluations=evaluations, seed=0)
     assert not lay.unplaced
     assert lay.sheets[0].length() == pytest.approx(100.0, abs=1e-9)

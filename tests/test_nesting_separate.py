@@ -21,6 +21,7 @@ from polyplace_cli.nesting.convex import PairTable, convex_pieces
 from polyplace_cli.nesting.core import _setup
 from polyplace_cli.nesting.placer import Candidate
 from polyplace_cli.nesting.search import Search, score
+from polyplace_cli.nesting import penetration
 from polyplace_cli.nesting.separate import Piece, Separator
 
 from shapes import frame, l_shape, star_polygons
@@ -93,7 +94,7 @@ def test_parts_touching_along_a_slanted_edge_do_not_overlap():
 def test_the_kernel_gives_the_dense_penetration_of_every_pair(shapes, seed):
     """penetration.py skips pairs whose boxes miss and stops at the first separating axis; the
     dense PairTable (every axis of every piece pair) is the reference, and shapely says where
-    the parts overlap. The weighted sums stop at the best candidate so far, never below it."""
+    the parts overlap. A weighted sum stops at the bound (the best so far), never below it."""
     rng = np.random.default_rng(seed)
     polys = [s.to_shapely() for s in shapes]
     grown = [p.buffer(0.3, join_style="mitre") for p in polys]
@@ -119,18 +120,55 @@ def test_the_kernel_gives_the_dense_penetration_of_every_pair(shapes, seed):
                 if inter > 1e-6:
                     assert d > 0
     sep.weights = rng.uniform(1, 3, size=(n, n))
-    cand = rng.uniform(-3, 3, size=(30, 2))  # mostly overlapping several parts
-    got = sep._weighted(0, cand, np.zeros(30, dtype=np.int64), np.inf)
-    dense = np.array([sum(sep.weights[0, j] * tables[0, j].depth((c - pos[j])[None], zero=1e-9)[0]
-                          for j in range(1, n)) for c in cand])
+    st_ = sep.store
     best = np.inf
-    for g, d in zip(got, dense):
-        if d < best:  # complete: exact
-            assert g == pytest.approx(d, rel=1e-12, abs=1e-12)
-            best = d
-        else:  # may have stopped early, at no less than the best so far
-            assert best - 1e-12 <= g <= d + 1e-12
-    assert int(np.argmin(got)) == int(np.argmin(dense))
+    for c in rng.uniform(-3, 3, size=(30, 2)):  # mostly overlapping several parts
+        dense = sum(sep.weights[0, j] * tables[0, j].depth((c - pos[j])[None], zero=1e-9)[0] for j in range(1, n))
+        miss = 1
+        while miss:  # a pair table not built yet is reported, built, and asked again
+            got, miss = penetration._value(c[0], c[1], sep.kind_of[0][0], 0, sep.kinds, sep.pos, sep._boxes,
+                                           st_.bounds.view, *st_.arrays(), 1e-9, sep.weights[0], best,
+                                           sep._missing, 0)
+            sep._build(min(miss, len(sep._missing)))
+        if dense < best:  # complete: exact
+            assert got == pytest.approx(dense, rel=1e-12, abs=1e-12)
+            best = got
+        else:  # may have stopped early, at no less than the bound
+            assert best - 1e-12 <= got <= dense + 1e-12
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(star_polygons(), min_size=2, max_size=6), st.integers(0, 2**32 - 1))
+def test_a_move_stays_in_its_limits_and_never_overlaps_more_than_staying_put(shapes, seed):
+    rng = np.random.default_rng(seed)
+    polys = [s.to_shapely() for s in shapes]
+    rot = [shapely.affinity.rotate(p, 90, origin=(0, 0)) for p in polys]
+    pieces = [Piece.of((p, r), (p, r)) for p, r in zip(polys, rot)]
+    n = len(pieces)
+    box = (-10.0, -10.0, 10.0, 10.0)
+    sep = Separator(pieces, box, random.Random(seed), lambda: None, 1e-9)
+    sep.load([0] * n, rng.uniform(-3, 3, size=(n, 2)))
+    sep.weights = rng.uniform(1, 3, size=(n, n))
+    for i in range(n):
+        before = float(sep.overlap[i] @ sep.weights[i])
+        state = sep._state.copy()
+        sep.move(i, 6.0)
+        o, (x, y) = int(sep.orient[i]), sep.pos[i]
+        b = pieces[i].bounds[o]
+        assert box[0] - 1e-12 <= x + b[0] and x + b[2] <= 6.0 + 1e-12
+        assert box[1] - 1e-12 <= y + b[1] and y + b[3] <= box[3] + 1e-12
+        after = float(sep._row(i, o, sep.pos[i]) @ sep.weights[i])
+        assert after <= before + 1e-9
+        assert state.tolist() != sep._state.tolist()  # the move drew from the stream
+    # the same random stream from the same state makes the same moves
+    runs = []
+    for _ in range(2):
+        again = Separator(pieces, box, random.Random(seed), lambda: None, 1e-9, sep.store)
+        again.load([0] * n, sep.pos)
+        for i in range(n):
+            again.move(i, 6.0)
+        runs.append((again.orient.copy(), again.pos.copy()))
+    assert (runs[0][0] == runs[1][0]).all() and (runs[0][1] == runs[1][1]).all()
 
 
 def test_the_separator_resolves_a_squeezed_row_of_squares():

@@ -126,49 +126,6 @@ def _pair(dx, dy, t, pp, ppbox, axes, ax, zero):
 
 
 @numba.njit(cache=True, nogil=True)
-def weighted(cand, ckind, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w, bound, missing):
-    """(k,) weighted overlaps of part ``mover`` at candidates ``cand`` (kinds ``ckind``) with every other part.
-
-    A candidate's sum stops once it reaches the least complete sum so far (or
-    ``bound``). Returns the number of (mover kind, other kind) pairs found
-    without a table, written to ``missing`` (values then meaningless).
-    """
-    k, n = len(cand), len(kinds)
-    out = np.zeros(k)
-    best = bound
-    nmiss = 0
-    for c in range(k):
-        cx, cy = cand[c, 0], cand[c, 1]
-        kb = bounds[ckind[c]]
-        x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
-        total = 0.0
-        for j in range(n):
-            if j == mover:
-                continue
-            B = boxes[j]
-            if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
-                continue
-            t = table[ckind[c], kinds[j]]
-            if t < 0:
-                if nmiss < len(missing):
-                    missing[nmiss, 0] = ckind[c]
-                    missing[nmiss, 1] = kinds[j]
-                nmiss += 1
-                continue
-            if nmiss:
-                continue
-            total += w[j] * _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
-            if total >= best:
-                break
-        out[c] = total
-        if total < best:
-            best = total
-    if nmiss:
-        return out, min(nmiss, len(missing))
-    return out, 0
-
-
-@numba.njit(cache=True, nogil=True)
 def raw(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, missing):
     """(n,) penetrations of part ``mover`` at (cx, cy), kind ``ck``, with each other part; and the missing count."""
     n = len(kinds)
@@ -191,3 +148,109 @@ def raw(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax
             continue
         out[j] = _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
     return out, min(nmiss, len(missing))
+
+
+# -- a whole move ---------------------------------------------------------------
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+
+
+@numba.njit(cache=True, nogil=True)
+def _uniform(state):
+    """A float in [0, 1) from splitmix64 (the state, a one-element uint64 array, advances)."""
+    state[0] += _GOLDEN
+    z = state[0]
+    z = (z ^ (z >> np.uint64(30))) * _MIX1
+    z = (z ^ (z >> np.uint64(27))) * _MIX2
+    z = z ^ (z >> np.uint64(31))
+    return float(z >> np.uint64(11)) * (1.0 / 9007199254740992.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _normal(state):
+    u = 1.0 - _uniform(state)  # (0, 1]
+    return np.sqrt(-2.0 * np.log(u)) * np.cos(2.0 * np.pi * _uniform(state))
+
+
+@numba.njit(cache=True, nogil=True)
+def _value(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w, bound, missing, nmiss):
+    """Weighted overlap of the mover at (cx, cy), kind ``ck``, stopping once it reaches ``bound``."""
+    kb = bounds[ck]
+    x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
+    total = 0.0
+    for j in range(len(kinds)):
+        if j == mover:
+            continue
+        B = boxes[j]
+        if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
+            continue
+        t = table[ck, kinds[j]]
+        if t < 0:
+            if nmiss < len(missing):
+                missing[nmiss, 0] = ck
+                missing[nmiss, 1] = kinds[j]
+            nmiss += 1
+            continue
+        total += w[j] * _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
+        if total >= bound:
+            break
+    return total, nmiss
+
+
+@numba.njit(cache=True, nogil=True)
+def best_move(mover, o0, kind_of, limits, size, n_global, n_local, scales, pattern, rounds,
+              kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w, state, missing):
+    """Where part ``mover`` (now at orientation ``o0``) overlaps the others least, weighted by ``w``.
+
+    Candidates: staying put; per orientation ``o`` whose ``limits[o]`` (the
+    translations keeping it in the box: x0, y0, x1, y1) are not empty,
+    ``n_global`` uniform ones and ``n_local`` normal ones around where it is
+    (a quarter as many at another orientation), their spread ``size`` times
+    one of ``scales``; then ``rounds`` of a pattern search (``pattern`` times
+    ``size``) from the best. Returns (orientation, x, y, value, missing count).
+    """
+    px, py = pos[mover, 0], pos[mover, 1]
+    best_o, bx, by, bv = o0, px, py, np.inf
+    nmiss = 0
+    for o in range(len(kind_of)):
+        lx, ly, hx, hy = limits[o, 0], limits[o, 1], limits[o, 2], limits[o, 3]
+        if hx < lx or hy < ly:
+            continue
+        ck = kind_of[o]
+        m = n_local if o == o0 else n_local // 4
+        for c in range(1 + n_global + m):
+            if c == 0:
+                cx, cy = px, py
+            elif c <= n_global:
+                cx = lx + (hx - lx) * _uniform(state)
+                cy = ly + (hy - ly) * _uniform(state)
+            else:
+                sc = size * scales[min(int(_uniform(state) * len(scales)), len(scales) - 1)]
+                cx = px + _normal(state) * sc
+                cy = py + _normal(state) * sc
+            cx = min(max(cx, lx), hx)
+            cy = min(max(cy, ly), hy)
+            v, nmiss = _value(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w,
+                              bv, missing, nmiss)
+            if v < bv:
+                best_o, bx, by, bv = o, cx, cy, v
+    if bv == np.inf:
+        return o0, px, py, bv, nmiss
+    ck = kind_of[best_o]
+    lx, ly, hx, hy = limits[best_o, 0], limits[best_o, 1], limits[best_o, 2], limits[best_o, 3]
+    for _ in range(rounds):
+        if bv <= 0.0:
+            break
+        rx, ry, rv = bx, by, bv
+        for q in range(len(pattern)):
+            cx = min(max(bx + pattern[q, 0] * size, lx), hx)
+            cy = min(max(by + pattern[q, 1] * size, ly), hy)
+            v, nmiss = _value(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w,
+                              rv, missing, nmiss)
+            if v < rv:
+                rx, ry, rv = cx, cy, v
+        if not rv < bv:
+            break
+        bx, by, bv = rx, ry, rv
+    return best_o, bx, by, bv, min(nmiss, len(missing))

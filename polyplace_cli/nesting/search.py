@@ -65,11 +65,18 @@ GRASP_NOISE = 0.3
 GREEDY_COST = 300
 #: the search ends after this many moves in a row that asked the solver nothing
 IDLE_MOVES = 200
-#: share of the search's evaluations that squeezing the strip may take
-SQUEEZE_SHARE = 0.5
+#: share of the search's work that squeezing the strip may take, a separator move counting as
+#: MOVE_COST of a question to the solver (what it costs in time, about: 0.09 ms against 3-5 ms on
+#: dagli and shapes1), so that the share holds in time while the count stays the clock
+SQUEEZE_SHARE = 0.9
+MOVE_COST = 0.03
 #: the squeeze's first (and largest) share of the length, and its least
 SQUEEZE_START = 0.02
 SQUEEZE_LEAST = 0.0005
+#: failed attempts at one squeezed length before the squeeze starts again from the best, smaller;
+#: and the spread (half-normal, a share of the pool) of the failed layout the next attempt starts from
+SQUEEZE_TRIES = 8
+SQUEEZE_POOL_SPREAD = 0.25
 #: the separator keeps dense n x n matrices of overlaps and weights: 400 parts are 2.6 MB of them,
 #: 10,000 would be 1.6 GB, so longer strips are not squeezed
 SQUEEZE_MAX_PARTS = 400
@@ -156,6 +163,7 @@ class Search:
         self._pieces: dict = {}  # (type, orientations) -> separate.Piece
         self._store = PairStore()  # the separator's part kinds and pair tables, kept for the run
         self._squeeze = SQUEEZE_START
+        self._sq: dict | None = None  # the squeeze under way (_squeeze_strip)
 
     # -- reporting ----------------------------------------------------------
     def _report(self, phase: str, state: LayoutState, improved: bool = False) -> None:
@@ -336,14 +344,57 @@ class Search:
                 return False
         return True
 
-    def _squeeze_strip(self) -> bool:
-        """Squeeze the best strip layout shorter and separate the overlaps that makes (separate.py).
+    def _squeeze_turn(self, spent: int) -> bool:
+        """Whether squeezes have had less than ``SQUEEZE_SHARE`` of the work, a move costing ``MOVE_COST``."""
+        moves = self.stats.get("squeeze", [0, 0, 0])[2]
+        work = MOVE_COST * moves
+        return work <= SQUEEZE_SHARE * (work + spent - moves)
 
-        The squeeze starts at ``SQUEEZE_START`` of the length, halves after
-        each failure down to ``SQUEEZE_LEAST``, and grows again by half after
-        a success; parts past the shorter length are pushed back inside it.
+    def _squeeze_strip(self) -> bool:
+        """One attempt to separate the strip squeezed shorter (separate.py); True when the best improved.
+
+        An attempt starts from the best layout when there is no squeeze
+        under way, or when the best is now shorter than its target: the
+        parts right of a random cut move left by the amount taken off the
+        length (as sparrow narrows its strip), the rest only as far as the
+        new end needs. The amount starts at ``SQUEEZE_START`` of the length,
+        grows by half after a success (up to that) and halves after
+        ``SQUEEZE_TRIES`` failed attempts at one target (down to
+        ``SQUEEZE_LEAST``), when the squeeze starts again from the best.
+        Between those, a failed attempt leaves its least-overlap layout in a
+        pool; the next starts from one of the pool's better layouts with two
+        large parts swapped (sparrow's disruption), weights kept.
         """
         best = self.best
+        length = self.best_score[1]
+        sq = self._sq
+        if sq is None or sq["limit"] >= length - self.tol:
+            sq = self._sq = self._squeeze_start(best, length)
+        sep, limit = sq["sep"], sq["limit"]
+        if sq["pool"]:
+            pool = sq["pool"]
+            k = min(int(abs(self.rng.gauss(0.0, SQUEEZE_POOL_SPREAD)) * len(pool)), len(pool) - 1)
+            sep.load(*pool[k][1:])
+            sep.disrupt(limit)
+        if sep.separate(limit):
+            sheet = best.sheets[0]
+            squeezed = replace(sheet.with_placed(()), failed=frozenset())
+            for p, opts, o, (x, y) in zip(sq["placed"], sq["orients"], sep.orient, sep.pos):
+                squeezed = self.engine.place_at(squeezed, p.item, opts[int(o)], float(x), float(y))
+            state = LayoutState((squeezed,), best.unplaced)
+            if self._verified(state) and self._offer(state):
+                self._squeeze = min(SQUEEZE_START, self._squeeze * 1.5)
+                self._sq = None
+                return True
+        sq["pool"].append((sep.total(), sep.orient.copy(), sep.pos.copy()))
+        sq["pool"].sort(key=lambda e: e[0])
+        if len(sq["pool"]) >= SQUEEZE_TRIES:
+            self._squeeze = max(SQUEEZE_LEAST, self._squeeze * 0.5)
+            self._sq = None
+        return False
+
+    def _squeeze_start(self, best: LayoutState, length: float) -> dict:
+        """The best layout squeezed into a shorter length, loaded in a new separator."""
         sheet = best.sheets[0]
         container = sheet.containers()[0]
         placed = list(sheet.placed)
@@ -359,23 +410,18 @@ class Search:
             orients.append(opts)
             orient.append(opts.index(p.orientation))
             pos.append((p.x, p.y))
-        length = self.best_score[1]
         limit = length * (1.0 - self._squeeze * self.rng.uniform(0.5, 1.0))
-        pos = [(x - max(0.0, p.far - limit), y) for (x, y), p in zip(pos, placed)]
+        x0 = container.bounds[0]
+        cut = x0 + (length - x0) * self.rng.uniform(0.2, 0.8)
+        moved = []
+        for (x, y), p in zip(pos, placed):
+            b = p.shape.bounds
+            dx = length - limit if (b[0] + b[2]) / 2 > cut else 0.0
+            moved.append((x - max(dx, p.far - limit), y))
         sep = Separator(pieces, container.bounds, self.rng, lambda: self.budget.tick(True), 0.25 * self.tol,
                         self._store)
-        sep.load(orient, pos)
-        if not sep.separate(limit):
-            self._squeeze = max(SQUEEZE_LEAST, self._squeeze * 0.5)
-            return False
-        squeezed = replace(sheet.with_placed(()), failed=frozenset())
-        for p, opts, o, (x, y) in zip(placed, orients, sep.orient, sep.pos):
-            squeezed = self.engine.place_at(squeezed, p.item, opts[int(o)], float(x), float(y))
-        state = LayoutState((squeezed,), best.unplaced)
-        if not self._verified(state):
-            return False
-        self._squeeze = min(SQUEEZE_START, self._squeeze * 1.5)
-        return self._offer(state)
+        sep.load(orient, moved)
+        return {"sep": sep, "limit": limit, "placed": placed, "orients": orients, "pool": []}
 
     # -- the contact greedy --------------------------------------------------------
     def _contact(self, sheet, rec) -> float:
@@ -485,8 +531,7 @@ class Search:
                     improved = self._offer(g.final)
                     if not less(current_score, s, self.tol):
                         current, current_score = g, s
-                elif (self.strip and self.stats.get("squeeze", [0, 0, 0])[2]
-                      <= SQUEEZE_SHARE * (self.budget.count - search_start) and self._separable()):
+                elif (self.strip and self._squeeze_turn(self.budget.count - search_start) and self._separable()):
                     kind = "squeeze"
                     improved = self._squeeze_strip()
                 elif r < ORDER_SHARE:

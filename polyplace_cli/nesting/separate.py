@@ -28,7 +28,7 @@ from typing import Callable
 import numpy as np
 
 from .convex import convex_pieces
-from .penetration import PairStore, raw, weighted
+from .penetration import PairStore, best_move, raw
 
 __all__ = ["Piece", "Separator"]
 
@@ -36,7 +36,7 @@ __all__ = ["Piece", "Separator"]
 GLOBAL_SAMPLES = 12
 LOCAL_SAMPLES = 16
 #: iterations of a strike without a better total overlap before it ends; strikes before giving up
-PATIENCE = 12
+PATIENCE = 50
 STRIKES = 3
 #: guided local search: a colliding pair's weight grows by this factor (more for deeper overlaps)
 WEIGHT_GROWTH = 1.3
@@ -44,6 +44,7 @@ WEIGHT_DECAY = 0.95
 #: rounds of the pattern search that ends a move
 DESCENT_ROUNDS = 3
 _DIRS = np.array([(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)], dtype=float)
+_SCALES = np.array([0.02, 0.1, 0.3])  # spreads of the samples near where a part is, times its size
 _PATTERN = np.vstack([_DIRS * h for h in (0.05, 0.02, 0.008, 0.003, 0.001)])  # times the part's size
 
 
@@ -77,7 +78,7 @@ class Separator:
         self.pieces = pieces
         self.box = box
         self.rng = rng
-        self.nrng = np.random.default_rng(rng.getrandbits(64))
+        self._state = np.array([rng.getrandbits(64)], dtype=np.uint64)  # the moves' random stream
         self.tick = tick
         self.zero = zero  # a penetration this deep counts as touching (a fraction of the tolerance)
         self.store = PairStore() if store is None else store
@@ -131,16 +132,6 @@ class Separator:
             if self.store.table[a, b] < 0:
                 self.store.build(a, b)
 
-    def _weighted(self, i: int, cand: np.ndarray, ckind: np.ndarray, bound: float) -> np.ndarray:
-        """(k,) weighted overlaps of part ``i`` at ``cand`` (kinds ``ckind``); sums stop at ``bound``."""
-        st = self.store
-        while True:
-            v, miss = weighted(cand, ckind, i, self.kinds, self.pos, self._boxes, st.bounds.view, *st.arrays(),
-                               self.zero, self.weights[i], bound, self._missing)
-            if not miss:
-                return v
-            self._build(miss)
-
     def _row(self, i: int, o: int, p) -> np.ndarray:
         """(n,) penetrations of part ``i`` at orientation ``o`` and translation ``p`` with every other part."""
         st = self.store
@@ -160,43 +151,24 @@ class Separator:
         self.overlap[:, i] = row
 
     def move(self, i: int, x_limit: float) -> None:
-        """Put part ``i`` where (and at the orientation) it overlaps the others least."""
+        """Put part ``i`` where (and at the orientation) it overlaps the others least (penetration.best_move)."""
         self.tick()
-        piece, size = self.pieces[i], float(self.size[i])
-        o0 = int(self.orient[i])
-        cands, orients = [], []
-        for o in range(len(piece.convex)):
-            lo_x, lo_y, hi_x, hi_y = self.limits(i, o, x_limit)
-            if hi_x < lo_x or hi_y < lo_y:
-                continue
-            g = self.nrng.uniform((lo_x, lo_y), (hi_x, hi_y), size=(GLOBAL_SAMPLES, 2))
-            m = LOCAL_SAMPLES if o == o0 else LOCAL_SAMPLES // 4
-            scale = size * self.nrng.choice((0.02, 0.1, 0.3), size=(m, 1))
-            loc = self.pos[i] + self.nrng.normal(size=(m, 2)) * scale
-            cand = np.clip(np.vstack([self.pos[i][None], g, loc]), (lo_x, lo_y), (hi_x, hi_y))
-            if o == o0:
-                cand[0] = self.pos[i]  # staying put is a candidate
-            cands.append(cand)
-            orients.append(np.full(len(cand), o))
-        if not cands:
-            return
-        cand, orient = np.vstack(cands), np.concatenate(orients)
-        v = self._weighted(i, cand, self.kind_of[i][orient], np.inf)
-        k = int(np.argmin(v))
-        best_o, best_p, best_v = int(orient[k]), cand[k].copy(), float(v[k])
-        # a pattern search from the best sample: eight directions at five step lengths at once
-        lo_x, lo_y, hi_x, hi_y = self.limits(i, best_o, x_limit)
-        ck = np.full(len(_PATTERN), self.kind_of[i][best_o])
-        for _ in range(DESCENT_ROUNDS):
-            if best_v <= 0:
+        b = self.pieces[i].bounds
+        x0, y0, _x1, y1 = self.box
+        limits = np.column_stack([x0 - b[:, 0], y0 - b[:, 1], x_limit - b[:, 2], y1 - b[:, 3]])
+        st = self.store
+        while True:
+            before = self._state.copy()
+            o, x, y, v, miss = best_move(i, int(self.orient[i]), self.kind_of[i], limits, float(self.size[i]),
+                                         GLOBAL_SAMPLES, LOCAL_SAMPLES, _SCALES, _PATTERN, DESCENT_ROUNDS,
+                                         self.kinds, self.pos, self._boxes, st.bounds.view, *st.arrays(),
+                                         self.zero, self.weights[i], self._state, self._missing)
+            if not miss:
                 break
-            cand = np.clip(best_p + _PATTERN * size, (lo_x, lo_y), (hi_x, hi_y))
-            v = self._weighted(i, cand, ck, best_v)
-            k = int(np.argmin(v))
-            if not v[k] < best_v:
-                break
-            best_p, best_v = cand[k].copy(), float(v[k])
-        self._set(i, best_o, best_p)
+            self._state[:] = before  # the same move again, with the tables it lacked
+            self._build(miss)
+        if v < np.inf:
+            self._set(i, int(o), (x, y))
 
     # -- the separation ----------------------------------------------------------
     def _grow_weights(self) -> None:
@@ -209,12 +181,18 @@ class Separator:
                                     np.maximum(1.0, self.weights * WEIGHT_DECAY))
 
     def separate(self, x_limit: float) -> bool:
-        """Move parts until none overlaps (True) or the strikes run out (False, best state kept)."""
-        self.weights[:] = 1.0
+        """Move parts until none overlaps (True) or the strikes run out (False, least overlap kept).
+
+        A strike is ``PATIENCE`` rounds in a row without a new least total
+        overlap 2 % below the last; a strike that ends no 2 % better than it
+        began counts against ``STRIKES`` (one that does resets the count),
+        and each ends back at the least overlap found, the weights kept.
+        """
         best_total = self.total()
         best = (self.orient.copy(), self.pos.copy())
-        for _strike in range(STRIKES):
-            idle = 0
+        strikes = 0
+        while strikes < STRIKES:
+            start, idle = best_total, 0
             while idle < PATIENCE:
                 coll = self.colliding()
                 if not coll:
@@ -226,10 +204,40 @@ class Separator:
                 t = self.total()
                 if t == 0:
                     return True
-                if t < 0.98 * best_total:
-                    best_total, best, idle = t, (self.orient.copy(), self.pos.copy()), 0
+                if t < best_total:
+                    idle = 0 if t < 0.98 * best_total else idle + 1
+                    best_total, best = t, (self.orient.copy(), self.pos.copy())
                 else:
                     idle += 1
                 self._grow_weights()
+            strikes = strikes + 1 if best_total >= 0.98 * start else 0
             self.load(*best)
         return False
+
+    def disrupt(self, x_limit: float) -> None:
+        """Swap two large parts (their boxes' centres), the way sparrow leaves a layout it could not separate.
+
+        Large: the parts whose box is among the largest that together make
+        three quarters of the total box area. The second part is one of
+        another size where there is one.
+        """
+        n = len(self.pieces)
+        if n < 2:
+            return
+        area = np.array([(b[0, 2] - b[0, 0]) * (b[0, 3] - b[0, 1]) for b in (p.bounds for p in self.pieces)])
+        order = np.argsort(-area, kind="stable")
+        cut = area[order[min(int(np.searchsorted(np.cumsum(area[order]), 0.75 * area.sum())), n - 1)]]
+        large = [int(i) for i in np.flatnonzero(area >= cut)]
+        a = self.rng.choice(large)
+        others = [i for i in large if abs(area[i] - area[a]) > 0.01 * area[a]] or [i for i in range(n) if i != a]
+        b = self.rng.choice(others)
+        centre = {}
+        for i in (a, b):
+            bb = self.pieces[i].bounds[self.orient[i]]
+            centre[i] = self.pos[i] + ((bb[0] + bb[2]) / 2, (bb[1] + bb[3]) / 2)
+        for i, j in ((a, b), (b, a)):
+            o = int(self.orient[i])
+            bb = self.pieces[i].bounds[o]
+            lo_x, lo_y, hi_x, hi_y = self.limits(i, o, x_limit)
+            p = centre[j] - ((bb[0] + bb[2]) / 2, (bb[1] + bb[3]) / 2)
+            self._set(i, o, (min(max(p[0], lo_x), max(lo_x, hi_x)), min(max(p[1], lo_y), max(lo_y, hi_y))))
