@@ -226,6 +226,37 @@ def test_the_squeeze_shortens_a_loose_strip_layout():
         assert b[1] >= -1e-9 and b[3] <= 4 + 1e-9 and b[0] >= -1e-9
 
 
+def test_a_squeeze_never_pushes_a_part_past_the_start_of_the_strip():
+    """Regression: the squeeze moves the parts right of a random cut left by what it takes off the
+    length. A part wider than the room left of the cut (jakobs1 has parts half the strip long)
+    went past x = 0; the separator never moved it (it overlapped nothing), the overlap rule then
+    refused the separated layout, and the refused layout went into the pool as overlap-free."""
+    wide, sq = Shape.rectangle(0, 0, 9, 2), Shape.rectangle(0, 0, 1, 1)
+    parts = [Part("wide", "w.dxf", wide, wide.area), Part("sq", "sq.dxf", sq, sq.area)]
+    budget = Budget(100)
+    types, items, engine = _setup([Sheet.parse_spec("strip:2")], parts, NestOptions(evaluations=100), budget)
+    search = Search(engine, items, budget, 0)
+    kind = engine.stock.kinds[0]
+    sheet = SheetState(kind, 1, kind.strip_length)
+    x = 0.0
+    for it in items:  # the wide part at the start (its centre at 4.5 of 10), the square after it
+        pt = types[it.type]
+        o = pt.orientations[0]
+        b = pt.oriented(o).bounds
+        sheet = engine._place(sheet, pt, it, Candidate(o, x - b[0], -b[1], x - b[0] + b[2], 0.0, 0))
+        x += b[2] - b[0]
+    state = LayoutState((sheet,))
+    search.best, search.best_score = state, score(state, True)
+    cuts_past_the_wide_part = 0
+    for _ in range(40):
+        sq_ = search._squeeze_start(state, search.best_score[1])
+        sep = sq_["sep"]
+        for i, piece in enumerate(sep.pieces):
+            assert sep.pos[i][0] + piece.bounds[sep.orient[i]][0] >= -1e-12
+        cuts_past_the_wide_part += bool(sep.pos[0][0] + sep.pieces[0].bounds[sep.orient[0]][0] < 1e-12)
+    assert cuts_past_the_wide_part  # the case arose
+
+
 def test_a_strip_of_more_parts_than_the_separator_takes_is_not_squeezed(monkeypatch):
     """The separator's overlap and weight matrices are n x n: past SQUEEZE_MAX_PARTS the search
     leaves squeezes out (10,000 parts would be 1.6 GB) and runs its other moves."""

@@ -382,10 +382,11 @@ class Search:
             for p, opts, o, (x, y) in zip(sq["placed"], sq["orients"], sep.orient, sep.pos):
                 squeezed = self.engine.place_at(squeezed, p.item, opts[int(o)], float(x), float(y))
             state = LayoutState((squeezed,), best.unplaced)
-            if self._verified(state) and self._offer(state):
+            ok = self._verified(state) and self._offer(state)
+            self._sq = None  # taken, or refused by the overlap rule: either way not a layout to go on from
+            if ok:
                 self._squeeze = min(SQUEEZE_START, self._squeeze * 1.5)
-                self._sq = None
-                return True
+            return ok
         sq["pool"].append((sep.total(), sep.orient.copy(), sep.pos.copy()))
         sq["pool"].sort(key=lambda e: e[0])
         if len(sq["pool"]) >= SQUEEZE_TRIES:
@@ -417,7 +418,8 @@ class Search:
         for (x, y), p in zip(pos, placed):
             b = p.shape.bounds
             dx = length - limit if (b[0] + b[2]) / 2 > cut else 0.0
-            moved.append((x - max(dx, p.far - limit), y))
+            # never past the strip's start: a part wider than the room left of the cut stays in
+            moved.append((x - min(max(dx, p.far - limit), b[0] - x0), y))
         sep = Separator(pieces, container.bounds, self.rng, lambda: self.budget.tick(True), 0.25 * self.tol,
                         self._store)
         sep.load(orient, moved)
