@@ -21,12 +21,14 @@ Four kinds of moves, drawn from one seeded ``random.Random``:
   take up to ``GRASP_SHARE`` of the evaluations. Exact fits come from these
   (the jigsaws dighe1/dighe2 pack to their optimum).
 - *squeezes*, on a strip of one rectangle, up to ``SQUEEZE_SHARE`` of the
-  evaluations: push the best layout's parts inside a slightly shorter length,
-  which makes some overlap, and let the separator (separate.py) move them
-  until none does. The parts may overlap on the way, so a squeeze reaches
-  layouts that no sequence of overlap-free moves from a bottom-left layout
-  does; the result is taken only when every part passes the placer's
-  overlap rule (the checker's).
+  work (a separator move weighed as ``MOVE_COST`` of a question): push the
+  best layout's parts inside a slightly shorter length, which makes some
+  overlap, and let the separator (separate.py) move them until none does.
+  The parts may overlap on the way, so a squeeze reaches layouts that no
+  sequence of overlap-free moves from a bottom-left layout does; a failed
+  attempt is kept and the next one goes on from it, disrupted, as sparrow's
+  exploration does; the result is taken only when every part passes the
+  placer's overlap rule (the checker's).
 
 Every question to the solver, and every move of the separator, is counted
 (``Budget``); the search stops at one, never inside one, and the candidate in
