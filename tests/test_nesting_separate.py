@@ -274,3 +274,24 @@ def test_a_strip_of_more_parts_than_the_separator_takes_is_not_squeezed(monkeypa
         Search(engine, items, budget, 0).run(tuple((it, -1) for it in items))
         assert bool(calls) is squeezed
         assert all(n == 5 for n in calls)
+
+
+def test_a_nest_that_squeezes_nothing_never_imports_numba():
+    """Regression (CI): a batch worker of a fresh install spent its first seconds importing numba
+    (compiling its own bytecode) for a job on sheets, which never squeezes; a Ctrl-C landing in that
+    import printed a traceback. numba is imported where a strip is first squeezed."""
+    import subprocess
+    import sys
+
+    code = """
+import sys
+from polyplace_cli.geometry import Shape
+from polyplace_cli.model import NestOptions, Part, Sheet
+from polyplace_cli.nesting import nest
+sq = Shape.rectangle(0, 0, 2, 2)
+lay = nest([Sheet.parse_spec("10x10")], [Part("sq", "sq.dxf", sq, sq.area, quantity=4)], NestOptions(evaluations=50))
+assert len(lay.sheets[0].placements) == 4
+print("numba" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"

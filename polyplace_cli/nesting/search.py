@@ -40,7 +40,7 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass, replace
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -48,8 +48,9 @@ from .budget import Budget, Exhausted
 from .construct import Engine, LayoutState
 from .items import Item
 from .prefix import Prefix
-from .penetration import PairStore
-from .separate import Piece, Separator
+
+if TYPE_CHECKING:
+    from .separate import Piece
 
 __all__ = ["Progress", "Search", "score"]
 
@@ -163,7 +164,7 @@ class Search:
         #: per move kind: [moves, improvements of the best, evaluations spent]
         self.stats: dict[str, list[int]] = {}
         self._pieces: dict = {}  # (type, orientations) -> separate.Piece
-        self._store = PairStore()  # the separator's part kinds and pair tables, kept for the run
+        self._store = None  # the separator's part kinds and pair tables (penetration.PairStore), kept for the run
         self._squeeze = SQUEEZE_START
         self._sq: dict | None = None  # the squeeze under way (_squeeze_strip)
 
@@ -332,6 +333,8 @@ class Search:
             if ptype.spacing > 0 or not pip:
                 grown = tuple((ptype.grown(o) if ptype.spacing > 0 else ptype.oriented(o)) for o in orientations)
                 grown = tuple((g if pip else g.without_holes()).to_shapely() for g in grown)
+            from .separate import Piece  # numba and its compiled kernels only where a strip is squeezed
+
             got = self._pieces[key] = Piece.of(shapes, grown)
         return got
 
@@ -422,6 +425,11 @@ class Search:
             dx = length - limit if (b[0] + b[2]) / 2 > cut else 0.0
             # never past the strip's start: a part wider than the room left of the cut stays in
             moved.append((x - min(max(dx, p.far - limit), b[0] - x0), y))
+        from .penetration import PairStore
+        from .separate import Separator
+
+        if self._store is None:
+            self._store = PairStore()
         sep = Separator(pieces, container.bounds, self.rng, lambda: self.budget.tick(True), 0.25 * self.tol,
                         self._store)
         sep.load(orient, moved)
