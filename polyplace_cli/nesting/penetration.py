@@ -57,7 +57,6 @@ class PairStore:
         self._kinds: dict = {}  # (piece, o) -> kind
         self._pieces: list = []  # kind -> (piece, o)
         self.bounds = _Grow(4, float)  # kind -> the shape's box
-        self.gbounds = _Grow(4, float)  # kind -> the grown shape's box
         self.table = np.full((0, 0), -1, dtype=np.int64)  # (kind of the mover, kind of the other) -> table
         self._pp = _Grow(2, np.int64)  # table -> its piece pairs [start, end)
         self._ppbox = _Grow(4, float)  # piece pair -> the translations whose piece boxes meet (open box)
@@ -71,7 +70,6 @@ class PairStore:
             k = self._kinds[key] = len(self._pieces)
             self._pieces.append(key)
             self.bounds.extend(piece.bounds[o][None])
-            self.gbounds.extend(piece.gbounds[o][None])
             n = len(self._pieces)
             if n > len(self.table):
                 grown = np.full((2 * n, 2 * n), -1, dtype=np.int64)
@@ -126,6 +124,24 @@ def _pair(dx, dy, t, pp, ppbox, axes, ax, zero):
 
 
 @numba.njit(cache=True, nogil=True)
+def _table_with(j, mover, ck, x0, y0, x1, y1, kinds, boxes, table, missing, nmiss):
+    """The table of the mover (kind ``ck``, box x0..y1) against part ``j``: -1 when their boxes miss
+    (or ``j`` is the mover), -2 when it is not built yet (noted in ``missing``); and the missing count."""
+    if j == mover:
+        return -1, nmiss
+    B = boxes[j]
+    if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
+        return -1, nmiss
+    t = table[ck, kinds[j]]
+    if t < 0:
+        if nmiss < len(missing):
+            missing[nmiss, 0] = ck
+            missing[nmiss, 1] = kinds[j]
+        return -2, nmiss + 1
+    return t, nmiss
+
+
+@numba.njit(cache=True, nogil=True)
 def raw(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, missing):
     """(n,) penetrations of part ``mover`` at (cx, cy), kind ``ck``, with each other part; and the missing count."""
     n = len(kinds)
@@ -134,19 +150,9 @@ def raw(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax
     x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
     nmiss = 0
     for j in range(n):
-        if j == mover:
-            continue
-        B = boxes[j]
-        if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
-            continue
-        t = table[ck, kinds[j]]
-        if t < 0:
-            if nmiss < len(missing):
-                missing[nmiss, 0] = ck
-                missing[nmiss, 1] = kinds[j]
-            nmiss += 1
-            continue
-        out[j] = _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
+        t, nmiss = _table_with(j, mover, ck, x0, y0, x1, y1, kinds, boxes, table, missing, nmiss)
+        if t >= 0:
+            out[j] = _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
     return out, min(nmiss, len(missing))
 
 
@@ -180,17 +186,8 @@ def _value(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes,
     x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
     total = 0.0
     for j in range(len(kinds)):
-        if j == mover:
-            continue
-        B = boxes[j]
-        if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
-            continue
-        t = table[ck, kinds[j]]
+        t, nmiss = _table_with(j, mover, ck, x0, y0, x1, y1, kinds, boxes, table, missing, nmiss)
         if t < 0:
-            if nmiss < len(missing):
-                missing[nmiss, 0] = ck
-                missing[nmiss, 1] = kinds[j]
-            nmiss += 1
             continue
         total += w[j] * _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
         if total >= bound:
@@ -236,7 +233,7 @@ def best_move(mover, o0, kind_of, limits, size, n_global, n_local, scales, patte
             if v < bv:
                 best_o, bx, by, bv = o, cx, cy, v
     if bv == np.inf:
-        return o0, px, py, bv, nmiss
+        return o0, px, py, bv, min(nmiss, len(missing))
     ck = kind_of[best_o]
     lx, ly, hx, hy = limits[best_o, 0], limits[best_o, 1], limits[best_o, 2], limits[best_o, 3]
     for _ in range(rounds):

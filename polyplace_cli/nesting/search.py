@@ -42,8 +42,6 @@ import random
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Callable
 
-import numpy as np
-
 from .budget import Budget, Exhausted
 from .construct import Engine, LayoutState
 from .items import Item

@@ -112,11 +112,11 @@ class Separator:
         self.kinds[i] = self.kind_of[i][o]
         self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
 
-    def limits(self, i: int, o: int, x_limit: float) -> tuple[float, float, float, float]:
-        """The translations keeping part ``i`` at orientation ``o`` inside the box cut at ``x_limit``."""
-        b = self.pieces[i].bounds[o]
+    def limits(self, i: int, x_limit: float) -> np.ndarray:
+        """(orientations, 4): the translations (x0, y0, x1, y1) keeping part ``i`` inside the box cut at ``x_limit``."""
+        b = self.pieces[i].bounds
         x0, y0, _x1, y1 = self.box
-        return (x0 - b[0], y0 - b[1], x_limit - b[2], y1 - b[3])
+        return np.column_stack([x0 - b[:, 0], y0 - b[:, 1], x_limit - b[:, 2], y1 - b[:, 3]])
 
     def colliding(self) -> list[int]:
         """The parts that overlap another."""
@@ -153,9 +153,7 @@ class Separator:
     def move(self, i: int, x_limit: float) -> None:
         """Put part ``i`` where (and at the orientation) it overlaps the others least (penetration.best_move)."""
         self.tick()
-        b = self.pieces[i].bounds
-        x0, y0, _x1, y1 = self.box
-        limits = np.column_stack([x0 - b[:, 0], y0 - b[:, 1], x_limit - b[:, 2], y1 - b[:, 3]])
+        limits = self.limits(i, x_limit)
         st = self.store
         while True:
             before = self._state.copy()
@@ -238,6 +236,6 @@ class Separator:
         for i, j in ((a, b), (b, a)):
             o = int(self.orient[i])
             bb = self.pieces[i].bounds[o]
-            lo_x, lo_y, hi_x, hi_y = self.limits(i, o, x_limit)
+            lo_x, lo_y, hi_x, hi_y = self.limits(i, x_limit)[o]
             p = centre[j] - ((bb[0] + bb[2]) / 2, (bb[1] + bb[3]) / 2)
             self._set(i, o, (min(max(p[0], lo_x), max(lo_x, hi_x)), min(max(p[1], lo_y), max(lo_y, hi_y))))
