@@ -100,7 +100,7 @@ def test_the_kernel_gives_the_dense_penetration_of_every_pair(shapes, seed):
     grown = [p.buffer(0.3, join_style="mitre") for p in polys]
     pieces = [Piece.of((p,), (g,)) for p, g in zip(polys, grown)]
     n = len(pieces)
-    sep = Separator(pieces, (-50.0, -50.0, 50.0, 50.0), random.Random(seed), lambda: None, 1e-9)
+    sep = Separator(pieces, (-50.0, -50.0, 50.0, 50.0), random.Random(seed), Budget(), 1e-9)
     pos = rng.uniform(-4, 4, size=(n, 2))
     sep.load([0] * n, pos)
     tables = {(i, j): PairTable(pieces[i].convex[0], pieces[j].gconvex[0]) for i in range(n) for j in range(n)}
@@ -129,7 +129,7 @@ def test_the_kernel_gives_the_dense_penetration_of_every_pair(shapes, seed):
             got, miss = penetration._value(c[0], c[1], sep.kind_of[0][0], 0, sep.kinds, sep.pos, sep._boxes,
                                            st_.bounds.view, *st_.arrays(), 1e-9, sep.weights[0], best,
                                            sep._missing, 0)
-            sep._build(min(miss, len(sep._missing)))
+            sep._build(sep._missing, min(miss, len(sep._missing)))
         if dense < best:  # complete: exact
             assert got == pytest.approx(dense, rel=1e-12, abs=1e-12)
             best = got
@@ -146,7 +146,7 @@ def test_a_move_stays_in_its_limits_and_never_overlaps_more_than_staying_put(sha
     pieces = [Piece.of((p, r), (p, r)) for p, r in zip(polys, rot)]
     n = len(pieces)
     box = (-10.0, -10.0, 10.0, 10.0)
-    sep = Separator(pieces, box, random.Random(seed), lambda: None, 1e-9)
+    sep = Separator(pieces, box, random.Random(seed), Budget(), 1e-9)
     sep.load([0] * n, rng.uniform(-3, 3, size=(n, 2)))
     sep.weights = rng.uniform(1, 3, size=(n, n))
     for i in range(n):
@@ -163,7 +163,7 @@ def test_a_move_stays_in_its_limits_and_never_overlaps_more_than_staying_put(sha
     # the same random stream from the same state makes the same moves
     runs = []
     for _ in range(2):
-        again = Separator(pieces, box, random.Random(seed), lambda: None, 1e-9, sep.store)
+        again = Separator(pieces, box, random.Random(seed), Budget(), 1e-9, sep.store)
         again.load([0] * n, sep.pos)
         for i in range(n):
             again.move(i, 6.0)
@@ -174,8 +174,8 @@ def test_a_move_stays_in_its_limits_and_never_overlaps_more_than_staying_put(sha
 def test_the_separator_resolves_a_squeezed_row_of_squares():
     sq = Shape.rectangle(0, 0, 1, 1).to_shapely()
     piece = Piece.of((sq,), (sq,))
-    ticks = []
-    sep = Separator([piece] * 4, (0.0, 0.0, 100.0, 1.0), random.Random(0), lambda: ticks.append(1), 1e-9)
+    budget = Budget()
+    sep = Separator([piece] * 4, (0.0, 0.0, 100.0, 1.0), random.Random(0), budget, 1e-9)
     sep.load([0, 0, 0, 0], [(0.0, 0.0), (0.6, 0.0), (1.2, 0.0), (1.8, 0.0)])
     assert sep.total() > 0
     assert sep.separate(4.3)
@@ -184,7 +184,62 @@ def test_the_separator_resolves_a_squeezed_row_of_squares():
         assert 0 <= sep.pos[i][0] and sep.pos[i][0] + 1 <= 4.3 + 1e-12
         for j in range(i):
             assert shapely.intersection(boxes[i], boxes[j]).area <= 1e-9
-    assert ticks  # every move is counted on the budget
+    assert budget.count > 0  # every move is counted on the budget
+
+
+def _crowd(seed: int, workers: int, threads: int, budget=None) -> Separator:
+    """Six star polygons crowded in the middle of a box, at one of two orientations."""
+    rng = np.random.default_rng(seed)
+    polys = [shapely.Polygon([(math.cos(t) * r, math.sin(t) * r)
+                              for t, r in zip(np.linspace(0, 2 * math.pi, 9)[:-1], rng.uniform(0.6, 1.6, 8))])
+             for _ in range(6)]
+    both = [(p, shapely.affinity.rotate(p, 90, origin=(0, 0))) for p in polys]
+    pieces = [Piece.of(b, b) for b in both]
+    sep = Separator(pieces, (-4.0, -4.0, 4.0, 4.0), random.Random(seed), budget or Budget(), 1e-9,
+                    workers=workers, threads=threads)
+    sep.load([0] * 6, rng.uniform(-1, 1, size=(6, 2)))
+    return sep
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_a_round_keeps_the_worker_of_least_weighted_overlap_whatever_the_threads(seed):
+    """Each worker moves the overlapping parts of the same layout in its own order from its own
+    random stream; the round keeps the one of least weighted overlap. Threads change the time a
+    round takes, never what it gives."""
+    runs = []
+    for threads in (1, 2):
+        sep = _crowd(seed, 3, threads)
+        sep.weights = np.random.default_rng(seed).uniform(1, 3, size=(6, 6))
+        sep.weights = (sep.weights + sep.weights.T) / 2
+        trail = []
+        for _ in range(5):
+            sep.round(4.0)
+            losses = [float((w.overlap * sep.weights).sum()) for w in sep._workers]
+            assert float((sep.overlap * sep.weights).sum()) == min(losses)
+            for i in range(6):  # what the round kept is what the parts' places give
+                assert np.allclose(sep.overlap[i], sep._row(i, int(sep.orient[i]), sep.pos[i]), rtol=0, atol=1e-12)
+            trail.append((sep.orient.tolist(), sep.pos.tolist()))
+        assert len({str(w.order.tolist()) for w in sep._workers}) > 1 or len(sep._workers[0].order) < 2
+        runs.append(trail)
+    assert runs[0] == runs[1]
+
+
+def test_a_round_stops_at_the_budgets_count():
+    """The moves of a round are counted on the budget; one that would go past an evaluation budget
+    ends inside the round, at exactly the count (the rerun of a time-limited run stops where it did)."""
+    free = _crowd(0, 2, 1)
+    free.round(4.0)
+    made = free.budget.count
+    assert made >= 2
+    budget = Budget(made - 1)
+    sep = _crowd(0, 2, 1, budget)
+    with pytest.raises(Exhausted):
+        sep.round(4.0)
+    assert budget.count == made - 1
+    budget = Budget(made)
+    sep = _crowd(0, 2, 1, budget)
+    sep.round(4.0)  # exactly enough
+    assert budget.count == made and (sep.pos == free.pos).all()
 
 
 def test_the_squeeze_shortens_a_loose_strip_layout():

@@ -1,8 +1,9 @@
 """The budget of a run: evaluations counted, an optional deadline, an external stop.
 
 One *evaluation* is one question to the solver, or one move of the
-separator in a squeeze (separate.py), counted over the whole run (the
-constructive pass included). The count is the clock of the search: a
+separator in a squeeze (separate.py; its workers move copies of one layout
+side by side, and a round counts the moves of the worker that made most),
+counted over the whole run (the constructive pass included). The count is the clock of the search: a
 run limited by ``evaluations`` stops at exactly the same question whatever
 the machine's load, and a time-limited run reports the count it reached, so
 rerunning with ``evaluations`` set to that count stops at the same question
@@ -77,6 +78,17 @@ class Budget:
         elif self.limit and self.count >= self.limit:
             raise Exhausted()
         self.count += 1
+
+    def allowance(self) -> int:
+        """How many evaluations may be counted now, in one go (a round of separator moves); raises
+        Exhausted when none may. The time limit and a stop are read only here, between rounds."""
+        if self.exhausted():
+            raise Exhausted()
+        return (1 << 62) if self.limit is None else self.limit - self.count
+
+    def spend(self, n: int) -> None:
+        """Count ``n`` evaluations made within an allowance."""
+        self.count += n
 
     def why(self) -> str:
         """What ended the run early, as a reason for the parts it did not reach."""

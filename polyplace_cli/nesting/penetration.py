@@ -251,3 +251,73 @@ def best_move(mover, o0, kind_of, limits, size, n_global, n_local, scales, patte
             break
         bx, by, bv = rx, ry, rv
     return best_o, bx, by, bv, min(nmiss, len(missing))
+
+
+# -- a whole round of moves -------------------------------------------------------
+@numba.njit(cache=True, nogil=True)
+def shuffled(items, state):
+    """``items`` in a random order from the stream (Fisher-Yates)."""
+    out = items.copy()
+    for k in range(len(out) - 1, 0, -1):
+        j = min(int(_uniform(state) * (k + 1)), k)
+        out[k], out[j] = out[j], out[k]
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def move_round(order, start, every, allowed, box, x_limit, koff, kflat, pbounds, gbounds, sizes,
+               n_global, n_local, scales, pattern, rounds,
+               orient, kinds, pos, boxes, overlap, bounds, table, pp, ppbox, axes, ax, zero, weights, state, missing):
+    """Move the parts of ``order`` from index ``start`` in turn (best_move): each that still overlaps, or
+    ``every`` one.
+
+    Part ``i`` has the kinds ``kflat[koff[i]:koff[i + 1]]``, one per
+    orientation, with shape boxes ``pbounds`` and grown boxes ``gbounds`` in
+    the same rows; it is kept inside ``box`` cut at ``x_limit``. The state
+    (``orient``, ``kinds``, ``pos``, ``boxes``, ``overlap``, the random
+    ``state``) is updated in place, move by move. At most ``allowed`` moves
+    are made. Returns (index in ``order`` where it stopped, moves made,
+    missing count): a move that needs a pair table not built yet is not made,
+    its random state is put back, and the caller builds the tables and goes
+    on from that index.
+    """
+    moves = 0
+    row = np.empty(0)
+    for k in range(start, len(order)):
+        i = order[k]
+        if not every and overlap[i].sum() <= 0.0:
+            continue
+        if moves >= allowed:
+            return k, moves, 0
+        a, b = koff[i], koff[i + 1]
+        limits = np.empty((b - a, 4))
+        for o in range(b - a):
+            pb = pbounds[a + o]
+            limits[o, 0] = box[0] - pb[0]
+            limits[o, 1] = box[1] - pb[1]
+            limits[o, 2] = x_limit - pb[2]
+            limits[o, 3] = box[3] - pb[3]
+        saved = state[0]
+        o, x, y, v, miss = best_move(i, orient[i], kflat[a:b], limits, sizes[i], n_global, n_local, scales, pattern,
+                                     rounds, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, weights[i],
+                                     state, missing)
+        if miss == 0 and v < np.inf:
+            row, miss = raw(x, y, kflat[a + o], i, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero,
+                            missing)
+        if miss:
+            state[0] = saved
+            return k, moves, miss
+        moves += 1
+        if v < np.inf:
+            orient[i] = o
+            kinds[i] = kflat[a + o]
+            pos[i, 0] = x
+            pos[i, 1] = y
+            gb = gbounds[a + o]
+            boxes[i, 0] = x + gb[0]
+            boxes[i, 1] = y + gb[1]
+            boxes[i, 2] = x + gb[2]
+            boxes[i, 3] = y + gb[3]
+            overlap[i, :] = row
+            overlap[:, i] = row
+    return len(order), moves, 0

@@ -428,7 +428,7 @@ class Search:
 
         if self._store is None:
             self._store = PairStore()
-        sep = Separator(pieces, container.bounds, self.rng, lambda: self.budget.tick(True), 0.25 * self.tol,
+        sep = Separator(pieces, container.bounds, self.rng, self.budget, 0.25 * self.tol,
                         self._store)
         sep.load(orient, moved)
         return {"sep": sep, "limit": limit, "placed": placed, "orients": orients, "pool": []}

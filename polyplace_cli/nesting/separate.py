@@ -21,17 +21,19 @@ generator and a ``tick`` it calls before every move (the budget's count).
 
 from __future__ import annotations
 
+import os
 import random
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-from typing import Callable
-
 import numpy as np
 
 from .convex import convex_pieces
-from .penetration import PairStore, best_move, raw
+from .penetration import PairStore, move_round, raw, shuffled
 
 __all__ = ["Piece", "Separator"]
 
+#: trajectories of a round, the best kept (sparrow's workers)
+WORKERS = 2
 #: candidates drawn per move: uniform over the box at each orientation, and near the current position
 GLOBAL_SAMPLES = 12
 LOCAL_SAMPLES = 16
@@ -66,51 +68,102 @@ class Piece:
                    np.array([g.bounds for g in grown], dtype=float), conv, gconv)
 
 
+def _pool(threads: int) -> ThreadPoolExecutor:
+    """The threads the workers of a round run in (the kernels release the GIL), made once per process."""
+    global _POOL
+    if _POOL is None or _POOL._max_workers < threads:
+        _POOL = ThreadPoolExecutor(threads, thread_name_prefix="polyplace-separator")
+    return _POOL
+
+
+_POOL: ThreadPoolExecutor | None = None
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+class _Worker:
+    """One trajectory of a round: a copy of the layout's state and its own random stream."""
+
+    def __init__(self, n: int, seed: int):
+        self.orient = np.zeros(n, dtype=np.int64)
+        self.kinds = np.zeros(n, dtype=np.int64)
+        self.pos = np.zeros((n, 2))
+        self.boxes = np.zeros((n, 4))
+        self.overlap = np.zeros((n, n))
+        self.state = np.array([seed], dtype=np.uint64)
+        self.missing = np.zeros((64, 2), dtype=np.int64)
+        self.order = np.zeros(0, dtype=np.int64)
+        self.at = self.moves = self.miss = 0
+
+    def load(self, sep: "Separator", order: np.ndarray) -> None:
+        for name in ("orient", "kinds", "pos", "overlap"):
+            getattr(self, name)[...] = getattr(sep, name)
+        self.boxes[...] = sep._boxes
+        self.order = order
+        self.at = self.moves = self.miss = 0
+
+
 class Separator:
     """Parts ``pieces`` at orientation indices ``orient`` and translations ``pos`` in ``box``.
 
+    ``budget``: what the moves are counted on, with ``allowance()`` (how
+    many may be made now; it raises when none may) and ``spend(n)``.
     ``zero``: a penetration up to this depth is touching (rounding), not overlap.
     ``store``: the part kinds and pair tables (penetration.py), kept by the caller between runs.
+    ``workers``: trajectories per round (see ``round``); ``threads``: how many run at once,
+    which changes only the time a round takes, never its result.
     """
 
     def __init__(self, pieces: list[Piece], box: tuple[float, float, float, float],
-                 rng: random.Random, tick: Callable[[], None], zero: float, store: PairStore | None = None):
+                 rng: random.Random, budget, zero: float, store: PairStore | None = None,
+                 workers: int | None = None, threads: int | None = None):
         self.pieces = pieces
         self.box = box
+        self._box = np.array(box, dtype=float)
         self.rng = rng
-        self._state = np.array([rng.getrandbits(64)], dtype=np.uint64)  # the moves' random stream
-        self.tick = tick
+        self._state = np.array([rng.getrandbits(64)], dtype=np.uint64)  # the single moves' random stream
+        self.budget = budget
         self.zero = zero  # a penetration this deep counts as touching (a fraction of the tolerance)
         self.store = PairStore() if store is None else store
         n = len(pieces)
         self.size = np.array([max(b[0, 2] - b[0, 0], b[0, 3] - b[0, 1]) for b in (p.bounds for p in pieces)])
         self.kind_of = [np.array([self.store.kind(p, o) for o in range(len(p.convex))], dtype=np.int64)
                         for p in pieces]
+        # every part's orientations in flat rows (the round kernel's view)
+        self._koff = np.cumsum([0] + [len(k) for k in self.kind_of]).astype(np.int64)
+        self._kflat = np.concatenate(self.kind_of)
+        self._pbounds = np.concatenate([p.bounds for p in pieces])
+        self._gbounds = np.concatenate([p.gbounds for p in pieces])
         self.weights = np.ones((n, n))
-        self.orient = np.zeros(n, dtype=int)
+        self.orient = np.zeros(n, dtype=np.int64)
         self.kinds = np.zeros(n, dtype=np.int64)  # each part's kind at its orientation
         self.pos = np.zeros((n, 2))
         self.overlap = np.zeros((n, n))
         self._boxes = np.zeros((n, 4))  # each part's grown box where it is
         self._missing = np.zeros((64, 2), dtype=np.int64)
+        workers = WORKERS if workers is None else workers
+        self._workers = [_Worker(n, rng.getrandbits(64)) for _ in range(workers)]
+        self.threads = min(workers, _cores()) if threads is None else threads
 
     # -- state ----------------------------------------------------------------
     def load(self, orient, pos) -> None:
         """Put the parts at orientation indices ``orient`` and translations ``pos``."""
-        self.orient = np.array(orient, dtype=int)
+        self.orient = np.array(orient, dtype=np.int64)
         self.pos = np.array(pos, dtype=float)
         for i in range(len(self.pieces)):
-            self._put(i)
+            o, (x, y) = self.orient[i], self.pos[i]
+            self.kinds[i] = self.kind_of[i][o]
+            self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
         n = len(self.pieces)
         self.overlap = np.zeros((n, n))
         for i in range(n):
             self.overlap[i] = self._row(i, int(self.orient[i]), self.pos[i])
         self.overlap = np.maximum(self.overlap, self.overlap.T)
-
-    def _put(self, i: int) -> None:
-        o, (x, y) = self.orient[i], self.pos[i]
-        self.kinds[i] = self.kind_of[i][o]
-        self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
 
     def limits(self, i: int, x_limit: float) -> np.ndarray:
         """(orientations, 4): the translations (x0, y0, x1, y1) keeping part ``i`` inside the box cut at ``x_limit``."""
@@ -127,8 +180,8 @@ class Separator:
         return float(self.overlap.sum()) / 2
 
     # -- evaluation (penetration.py's kernels) ----------------------------------
-    def _build(self, miss: int) -> None:
-        for a, b in {(int(a), int(b)) for a, b in self._missing[:miss]}:
+    def _build(self, missing: np.ndarray, miss: int) -> None:
+        for a, b in {(int(a), int(b)) for a, b in missing[:miss]}:
             if self.store.table[a, b] < 0:
                 self.store.build(a, b)
 
@@ -140,33 +193,68 @@ class Separator:
                             st.bounds.view, *st.arrays(), self.zero, self._missing)
             if not miss:
                 return row
-            self._build(miss)
+            self._build(self._missing, miss)
 
-    # -- one move ---------------------------------------------------------------
+    # -- moves ------------------------------------------------------------------
     def _set(self, i: int, o: int, p) -> None:
         self.orient[i], self.pos[i] = o, p
-        self._put(i)
+        self.kinds[i] = self.kind_of[i][o]
+        x, y = self.pos[i]
+        self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
         row = self._row(i, o, self.pos[i])
         self.overlap[i, :] = row
         self.overlap[:, i] = row
 
+    def _run(self, w: _Worker, x_limit: float, allowed: int, every: bool) -> None:
+        """Worker ``w``'s moves from where it stopped, until its order ends, a table is missing or ``allowed`` runs out."""
+        st = self.store
+        w.at, moves, w.miss = move_round(w.order, w.at, every, allowed - w.moves, self._box, x_limit, self._koff,
+                                         self._kflat, self._pbounds, self._gbounds, self.size, GLOBAL_SAMPLES,
+                                         LOCAL_SAMPLES, _SCALES, _PATTERN, DESCENT_ROUNDS, w.orient, w.kinds, w.pos,
+                                         w.boxes, w.overlap, st.bounds.view, *st.arrays(), self.zero, self.weights,
+                                         w.state, w.missing)
+        w.moves += moves
+
+    def _rounds(self, workers: list[_Worker], x_limit: float, every: bool = False) -> None:
+        """Run ``workers`` to the end of their orders (every part of them, or only those that overlap),
+        building the pair tables they lack between runs."""
+        allowed = self.budget.allowance()
+        pending = workers
+        while pending:
+            if self.threads > 1 and len(pending) > 1:
+                list(_pool(self.threads).map(lambda w: self._run(w, x_limit, allowed, every), pending))
+            else:
+                for w in pending:
+                    self._run(w, x_limit, allowed, every)
+            for w in pending:
+                if w.miss:
+                    self._build(w.missing, w.miss)
+            pending = [w for w in pending if w.miss]
+        self.budget.spend(max(w.moves for w in workers))
+        if any(w.at < len(w.order) for w in workers):
+            self.budget.allowance()  # it ran out inside the round: this raises
+
+    def _adopt(self, w: _Worker) -> None:
+        for name in ("orient", "kinds", "pos", "overlap"):
+            getattr(self, name)[...] = getattr(w, name)
+        self._boxes[...] = w.boxes
+
     def move(self, i: int, x_limit: float) -> None:
         """Put part ``i`` where (and at the orientation) it overlaps the others least (penetration.best_move)."""
-        self.tick()
-        limits = self.limits(i, x_limit)
-        st = self.store
-        while True:
-            before = self._state.copy()
-            o, x, y, v, miss = best_move(i, int(self.orient[i]), self.kind_of[i], limits, float(self.size[i]),
-                                         GLOBAL_SAMPLES, LOCAL_SAMPLES, _SCALES, _PATTERN, DESCENT_ROUNDS,
-                                         self.kinds, self.pos, self._boxes, st.bounds.view, *st.arrays(),
-                                         self.zero, self.weights[i], self._state, self._missing)
-            if not miss:
-                break
-            self._state[:] = before  # the same move again, with the tables it lacked
-            self._build(miss)
-        if v < np.inf:
-            self._set(i, int(o), (x, y))
+        w = _Worker(0, 0)
+        w.orient, w.kinds, w.pos, w.boxes, w.overlap = self.orient, self.kinds, self.pos, self._boxes, self.overlap
+        w.state, w.missing, w.order = self._state, self._missing, np.array([i], dtype=np.int64)
+        self._rounds([w], x_limit, every=True)
+
+    def round(self, x_limit: float) -> None:
+        """Every overlapping part moved once, in random order, by each worker from the same layout; the
+        layout of least weighted overlap is kept (sparrow's ``move_items_multi``; ties go to the first)."""
+        coll = np.flatnonzero(self.overlap.sum(axis=1) > 0).astype(np.int64)
+        for w in self._workers:
+            w.load(self, shuffled(coll, w.state))
+        self._rounds(self._workers, x_limit)
+        loss = [float((w.overlap * self.weights).sum()) for w in self._workers]
+        self._adopt(self._workers[int(np.argmin(loss))])
 
     # -- the separation ----------------------------------------------------------
     def _grow_weights(self) -> None:
@@ -195,10 +283,7 @@ class Separator:
                 coll = self.colliding()
                 if not coll:
                     return True
-                self.rng.shuffle(coll)
-                for i in coll:
-                    if self.overlap[i].sum() > 0:
-                        self.move(i, x_limit)
+                self.round(x_limit)
                 t = self.total()
                 if t == 0:
                     return True
