@@ -70,13 +70,12 @@ class Piece:
 
 def _pool(threads: int) -> ThreadPoolExecutor:
     """The threads the workers of a round run in (the kernels release the GIL), made once per process."""
-    global _POOL
-    if _POOL is None or _POOL._max_workers < threads:
-        _POOL = ThreadPoolExecutor(threads, thread_name_prefix="polyplace-separator")
-    return _POOL
+    if threads not in _POOLS:
+        _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="polyplace-separator")
+    return _POOLS[threads]
 
 
-_POOL: ThreadPoolExecutor | None = None
+_POOLS: dict[int, ThreadPoolExecutor] = {}
 
 
 def _cores() -> int:
