@@ -72,7 +72,7 @@ IDLE_MOVES = 200
 SQUEEZE_SHARE = 0.9
 MOVE_COST = 0.03
 #: the squeeze's first (and largest) share of the length, and its least
-SQUEEZE_START = 0.02
+SQUEEZE_START = 0.005  # 0.02 until run 9: 7 attempts in 30 s on shirts, each about 4 s
 SQUEEZE_LEAST = 0.0005
 #: failed attempts at one squeezed length before the squeeze starts again from the best, smaller;
 #: and the spread (half-normal, a share of the pool) of the failed layout the next attempt starts from
