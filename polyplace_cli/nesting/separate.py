@@ -12,11 +12,15 @@ shorter one.
 The overlap of two parts is the summed penetration depth of their convex
 pieces (convex.py): zero exactly when they do not overlap, touching allowed,
 and cheap enough, in a compiled kernel (penetration.py), for dozens of
-candidate positions per move and thousands of moves a second.
+candidate positions per move and thousands of moves a second. A round
+moves every overlapping part once, in one kernel call, by two workers side
+by side (threads: the kernels release the GIL) from the same layout; the
+better one is kept, as sparrow's workers are.
 Nothing here is trusted: the caller verifies every part of a separated
 layout with the nesting's own overlap rule before it takes it. The
 separator knows nothing of the search; it sees shapes, a box, a random
-generator and a ``tick`` it calls before every move (the budget's count).
+generator and a budget it asks before each round how many moves it may
+make (the budget's count).
 """
 
 from __future__ import annotations
@@ -155,14 +159,17 @@ class Separator:
         self.orient = np.array(orient, dtype=np.int64)
         self.pos = np.array(pos, dtype=float)
         for i in range(len(self.pieces)):
-            o, (x, y) = self.orient[i], self.pos[i]
-            self.kinds[i] = self.kind_of[i][o]
-            self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
+            self._put(i)
         n = len(self.pieces)
         self.overlap = np.zeros((n, n))
         for i in range(n):
             self.overlap[i] = self._row(i, int(self.orient[i]), self.pos[i])
         self.overlap = np.maximum(self.overlap, self.overlap.T)
+
+    def _put(self, i: int) -> None:
+        o, (x, y) = self.orient[i], self.pos[i]
+        self.kinds[i] = self.kind_of[i][o]
+        self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
 
     def limits(self, i: int, x_limit: float) -> np.ndarray:
         """(orientations, 4): the translations (x0, y0, x1, y1) keeping part ``i`` inside the box cut at ``x_limit``."""
@@ -197,9 +204,7 @@ class Separator:
     # -- moves ------------------------------------------------------------------
     def _set(self, i: int, o: int, p) -> None:
         self.orient[i], self.pos[i] = o, p
-        self.kinds[i] = self.kind_of[i][o]
-        x, y = self.pos[i]
-        self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
+        self._put(i)
         row = self._row(i, o, self.pos[i])
         self.overlap[i, :] = row
         self.overlap[:, i] = row
