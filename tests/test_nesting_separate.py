@@ -126,7 +126,7 @@ def test_the_kernel_gives_the_dense_penetration_of_every_pair(shapes, seed):
         dense = sum(sep.weights[0, j] * tables[0, j].depth((c - pos[j])[None], zero=1e-9)[0] for j in range(1, n))
         miss = 1
         while miss:  # a pair table not built yet is reported, built, and asked again
-            got, miss = penetration._value(c[0], c[1], sep.kind_of[0][0], 0, sep.kinds, sep.pos, sep._boxes,
+            got, miss = penetration._value(c[0], c[1], sep.kind_of[0][0], 0, sep.kinds, sep.pos, sep.boxes,
                                            st_.bounds.view, *st_.arrays(), 1e-9, sep.weights[0], best,
                                            sep._missing, 0)
             sep._build(sep._missing, min(miss, len(sep._missing)))

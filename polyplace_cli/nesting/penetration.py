@@ -265,15 +265,15 @@ def shuffled(items, state):
 
 
 @numba.njit(cache=True, nogil=True)
-def move_round(order, start, every, allowed, box, x_limit, koff, kflat, pbounds, gbounds, sizes,
+def move_round(order, start, every, allowed, limits, koff, kflat, gbounds, sizes,
                n_global, n_local, scales, pattern, rounds,
                orient, kinds, pos, boxes, overlap, bounds, table, pp, ppbox, axes, ax, zero, weights, state, missing):
     """Move the parts of ``order`` from index ``start`` in turn (best_move): each that still overlaps, or
     ``every`` one.
 
     Part ``i`` has the kinds ``kflat[koff[i]:koff[i + 1]]``, one per
-    orientation, with shape boxes ``pbounds`` and grown boxes ``gbounds`` in
-    the same rows; it is kept inside ``box`` cut at ``x_limit``. The state
+    orientation, with the translations keeping it in the box (``limits``:
+    x0, y0, x1, y1) and its grown boxes ``gbounds`` in the same rows. The state
     (``orient``, ``kinds``, ``pos``, ``boxes``, ``overlap``, the random
     ``state``) is updated in place, move by move. At most ``allowed`` moves
     are made. Returns (index in ``order`` where it stopped, moves made,
@@ -290,15 +290,8 @@ def move_round(order, start, every, allowed, box, x_limit, koff, kflat, pbounds,
         if moves >= allowed:
             return k, moves, 0
         a, b = koff[i], koff[i + 1]
-        limits = np.empty((b - a, 4))
-        for o in range(b - a):
-            pb = pbounds[a + o]
-            limits[o, 0] = box[0] - pb[0]
-            limits[o, 1] = box[1] - pb[1]
-            limits[o, 2] = x_limit - pb[2]
-            limits[o, 3] = box[3] - pb[3]
         saved = state[0]
-        o, x, y, v, miss = best_move(i, orient[i], kflat[a:b], limits, sizes[i], n_global, n_local, scales, pattern,
+        o, x, y, v, miss = best_move(i, orient[i], kflat[a:b], limits[a:b], sizes[i], n_global, n_local, scales, pattern,
                                      rounds, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, weights[i],
                                      state, missing)
         if miss == 0 and v < np.inf:

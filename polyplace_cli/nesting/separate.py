@@ -104,11 +104,18 @@ class _Worker:
         self.at = self.moves = self.miss = 0
 
     def load(self, sep: "Separator", order: np.ndarray) -> None:
-        for name in ("orient", "kinds", "pos", "overlap"):
-            getattr(self, name)[...] = getattr(sep, name)
-        self.boxes[...] = sep._boxes
+        _copy(self, sep)
         self.order = order
         self.at = self.moves = self.miss = 0
+
+
+#: the arrays a layout's state is made of, in a Separator and in each of its workers
+_STATE = ("orient", "kinds", "pos", "boxes", "overlap")
+
+
+def _copy(dst, src) -> None:
+    for name in _STATE:
+        getattr(dst, name)[...] = getattr(src, name)
 
 
 class Separator:
@@ -127,7 +134,6 @@ class Separator:
                  workers: int | None = None, threads: int | None = None):
         self.pieces = pieces
         self.box = box
-        self._box = np.array(box, dtype=float)
         self.rng = rng
         self._state = np.array([rng.getrandbits(64)], dtype=np.uint64)  # the single moves' random stream
         self.budget = budget
@@ -147,7 +153,7 @@ class Separator:
         self.kinds = np.zeros(n, dtype=np.int64)  # each part's kind at its orientation
         self.pos = np.zeros((n, 2))
         self.overlap = np.zeros((n, n))
-        self._boxes = np.zeros((n, 4))  # each part's grown box where it is
+        self.boxes = np.zeros((n, 4))  # each part's grown box where it is
         self._missing = np.zeros((64, 2), dtype=np.int64)
         workers = WORKERS if workers is None else workers
         self._workers = [_Worker(n, rng.getrandbits(64)) for _ in range(workers)]
@@ -169,13 +175,18 @@ class Separator:
     def _put(self, i: int) -> None:
         o, (x, y) = self.orient[i], self.pos[i]
         self.kinds[i] = self.kind_of[i][o]
-        self._boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
+        self.boxes[i] = self.pieces[i].gbounds[o] + (x, y, x, y)
 
-    def limits(self, i: int, x_limit: float) -> np.ndarray:
-        """(orientations, 4): the translations (x0, y0, x1, y1) keeping part ``i`` inside the box cut at ``x_limit``."""
-        b = self.pieces[i].bounds
+    def _limits(self, x_limit: float) -> np.ndarray:
+        """(orientation rows, 4): the translations (x0, y0, x1, y1) keeping each part at each orientation
+        inside the box cut at ``x_limit`` (the rows of ``_koff``)."""
+        b = self._pbounds
         x0, y0, _x1, y1 = self.box
         return np.column_stack([x0 - b[:, 0], y0 - b[:, 1], x_limit - b[:, 2], y1 - b[:, 3]])
+
+    def limits(self, i: int, x_limit: float) -> np.ndarray:
+        """(orientations, 4): the translations keeping part ``i`` inside the box cut at ``x_limit``."""
+        return self._limits(x_limit)[self._koff[i]:self._koff[i + 1]]
 
     def colliding(self) -> list[int]:
         """The parts that overlap another."""
@@ -195,7 +206,7 @@ class Separator:
         """(n,) penetrations of part ``i`` at orientation ``o`` and translation ``p`` with every other part."""
         st = self.store
         while True:
-            row, miss = raw(float(p[0]), float(p[1]), int(self.kind_of[i][o]), i, self.kinds, self.pos, self._boxes,
+            row, miss = raw(float(p[0]), float(p[1]), int(self.kind_of[i][o]), i, self.kinds, self.pos, self.boxes,
                             st.bounds.view, *st.arrays(), self.zero, self._missing)
             if not miss:
                 return row
@@ -209,11 +220,11 @@ class Separator:
         self.overlap[i, :] = row
         self.overlap[:, i] = row
 
-    def _run(self, w: _Worker, x_limit: float, allowed: int, every: bool) -> None:
+    def _run(self, w: _Worker, limits: np.ndarray, allowed: int, every: bool) -> None:
         """Worker ``w``'s moves from where it stopped, until its order ends, a table is missing or ``allowed`` runs out."""
         st = self.store
-        w.at, moves, w.miss = move_round(w.order, w.at, every, allowed - w.moves, self._box, x_limit, self._koff,
-                                         self._kflat, self._pbounds, self._gbounds, self.size, GLOBAL_SAMPLES,
+        w.at, moves, w.miss = move_round(w.order, w.at, every, allowed - w.moves, limits, self._koff,
+                                         self._kflat, self._gbounds, self.size, GLOBAL_SAMPLES,
                                          LOCAL_SAMPLES, _SCALES, _PATTERN, DESCENT_ROUNDS, w.orient, w.kinds, w.pos,
                                          w.boxes, w.overlap, st.bounds.view, *st.arrays(), self.zero, self.weights,
                                          w.state, w.missing)
@@ -223,13 +234,14 @@ class Separator:
         """Run ``workers`` to the end of their orders (every part of them, or only those that overlap),
         building the pair tables they lack between runs."""
         allowed = self.budget.allowance()
+        limits = self._limits(x_limit)
         pending = workers
         while pending:
             if self.threads > 1 and len(pending) > 1:
-                list(_pool(self.threads).map(lambda w: self._run(w, x_limit, allowed, every), pending))
+                list(_pool(self.threads).map(lambda w: self._run(w, limits, allowed, every), pending))
             else:
                 for w in pending:
-                    self._run(w, x_limit, allowed, every)
+                    self._run(w, limits, allowed, every)
             for w in pending:
                 if w.miss:
                     self._build(w.missing, w.miss)
@@ -238,15 +250,11 @@ class Separator:
         if any(w.at < len(w.order) for w in workers):
             self.budget.allowance()  # it ran out inside the round: this raises
 
-    def _adopt(self, w: _Worker) -> None:
-        for name in ("orient", "kinds", "pos", "overlap"):
-            getattr(self, name)[...] = getattr(w, name)
-        self._boxes[...] = w.boxes
-
     def move(self, i: int, x_limit: float) -> None:
         """Put part ``i`` where (and at the orientation) it overlaps the others least (penetration.best_move)."""
         w = _Worker(0, 0)
-        w.orient, w.kinds, w.pos, w.boxes, w.overlap = self.orient, self.kinds, self.pos, self._boxes, self.overlap
+        for name in _STATE:  # the worker moves this layout itself, not a copy
+            setattr(w, name, getattr(self, name))
         w.state, w.missing, w.order = self._state, self._missing, np.array([i], dtype=np.int64)
         self._rounds([w], x_limit, every=True)
 
@@ -258,7 +266,7 @@ class Separator:
             w.load(self, shuffled(coll, w.state))
         self._rounds(self._workers, x_limit)
         loss = [float((w.overlap * self.weights).sum()) for w in self._workers]
-        self._adopt(self._workers[int(np.argmin(loss))])
+        _copy(self, self._workers[int(np.argmin(loss))])
 
     # -- the separation ----------------------------------------------------------
     def _grow_weights(self) -> None:
