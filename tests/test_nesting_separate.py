@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from polyplace_cli.geometry import Shape
-from polyplace_cli.model import NestOptions, Part, Sheet
+from polyplace_cli.model import NestOptions, Part, Rotations, Sheet
 from polyplace_cli.nesting.budget import Budget
 from polyplace_cli.nesting.budget import Exhausted
 from polyplace_cli.nesting.construct import LayoutState, SheetState
@@ -341,7 +341,7 @@ def test_a_nest_that_squeezes_nothing_never_imports_numba():
     code = """
 import sys
 from polyplace_cli.geometry import Shape
-from polyplace_cli.model import NestOptions, Part, Sheet
+from polyplace_cli.model import NestOptions, Part, Rotations, Sheet
 from polyplace_cli.nesting import nest
 sq = Shape.rectangle(0, 0, 2, 2)
 lay = nest([Sheet.parse_spec("10x10")], [Part("sq", "sq.dxf", sq, sq.area, quantity=4)], NestOptions(evaluations=50))
@@ -350,3 +350,27 @@ print("numba" in sys.modules)
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+
+def test_the_contact_greedy_passes_keep_to_their_share_of_the_work():
+    """Regression (shapes0): the randomized contact-greedy passes may take GRASP_SHARE of the search's
+    work, a separator move counting MOVE_COST of a placement. Their share was of the evaluations, a
+    move counting as much as a placement, so where squeezes made most of the evaluations the passes
+    took 20 of 30 s."""
+    from polyplace_cli.nesting import search as search_mod
+
+    sq = Shape.rectangle(0, 0, 2, 2)
+    budget = Budget(100)
+    types, items, engine = _setup([Sheet.parse_spec("strip:4")], [Part("sq", "sq.dxf", sq, sq.area, quantity=2)],
+                                  NestOptions(evaluations=100), budget)
+    search = Search(engine, items, budget, 0)
+    moves, placements = 10_000, 1_000  # spent by the search: squeeze moves, and placements of every kind
+    work = placements + search_mod.MOVE_COST * moves
+    share = search_mod.GRASP_SHARE * work
+    search.stats = {"squeeze": [10, 1, moves], "grasp": [3, 0, int(share) - 1]}
+    assert search._grasp_turn(moves + placements)
+    search.stats["grasp"][2] = int(share) + 1
+    assert not search._grasp_turn(moves + placements)  # a share of the evaluations would allow 3,300
+    squeezes, total = search._work(moves + placements)
+    assert math.isclose(squeezes, search_mod.MOVE_COST * moves) and math.isclose(total, work)

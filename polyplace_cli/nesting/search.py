@@ -57,8 +57,9 @@ __all__ = ["Progress", "Search", "score"]
 #: compaction gets the smaller share (9 instances x 2 seeds at 0.85 instead of 0.5: +0.29 points of
 #: density on average, 5 instances up, 4 down by at most 2)
 ORDER_SHARE = 0.85
-#: share of the search's evaluations that randomized contact-greedy passes may take, where one is
-#: cheap (GREEDY_COST)
+#: share of the search's work (MOVE_COST) that randomized contact-greedy passes may take, where one
+#: is cheap (GREEDY_COST). Until run 10 the share was of evaluations, a separator move counting as
+#: much as a placement: on shapes0 the passes took 20 of 30 s
 GRASP_SHARE = 0.3
 #: how much the contact of each candidate is randomly boosted in those passes (0.3: up to 30 %)
 GRASP_NOISE = 0.3
@@ -347,11 +348,19 @@ class Search:
                 return False
         return True
 
-    def _squeeze_turn(self, spent: int) -> bool:
-        """Whether squeezes have had less than ``SQUEEZE_SHARE`` of the work, a move costing ``MOVE_COST``."""
+    def _work(self, spent: int) -> tuple[float, float]:
+        """The squeezes' work and the whole search's, of ``spent`` evaluations: a move costs ``MOVE_COST``."""
         moves = self.stats.get("squeeze", [0, 0, 0])[2]
-        work = MOVE_COST * moves
-        return work <= SQUEEZE_SHARE * (work + spent - moves)
+        return MOVE_COST * moves, spent - (1.0 - MOVE_COST) * moves
+
+    def _grasp_turn(self, spent: int) -> bool:
+        """Whether the randomized contact-greedy passes have had less than ``GRASP_SHARE`` of the work."""
+        return self.stats.get("grasp", [0, 0, 0])[2] <= GRASP_SHARE * self._work(spent)[1]
+
+    def _squeeze_turn(self, spent: int) -> bool:
+        """Whether squeezes have had less than ``SQUEEZE_SHARE`` of the work."""
+        squeezes, work = self._work(spent)
+        return squeezes <= SQUEEZE_SHARE * work
 
     def _squeeze_strip(self) -> bool:
         """One attempt to separate the strip squeezed shorter (separate.py); True when the best improved.
@@ -532,8 +541,7 @@ class Search:
                 if idle > IDLE_MOVES:
                     break  # nothing left to try (one item, one orientation, nothing to compact)
                 r = self.rng.random()
-                grasp_spent = self.stats.get("grasp", [0, 0, 0])[2]
-                if cheap_greedy and grasp_spent <= GRASP_SHARE * (self.budget.count - search_start) and r < 0.5:
+                if cheap_greedy and r < 0.5 and self._grasp_turn(self.budget.count - search_start):
                     # a randomized contact greedy (GRASP): exact fits are found by it (dighe2)
                     kind = "grasp"
                     g = self.contact_greedy(current.genome, n_types, noise=GRASP_NOISE)
