@@ -281,6 +281,53 @@ def test_the_squeeze_shortens_a_loose_strip_layout():
         assert b[1] >= -1e-9 and b[3] <= 4 + 1e-9 and b[0] >= -1e-9
 
 
+
+def test_the_squeezes_go_on_from_their_own_line_until_it_stalls(monkeypatch):
+    """Regression (jakobs1, seed 0): the order search found a bottom-left layout of length 12
+    exactly, shorter than the squeezes had reached; every squeeze then started from it, and none
+    left it in 30 s (its parts locked against each other), where the squeezes' own layouts went on
+    to 11.1 at other seeds. The squeezes go on from the last layout they separated, and move to the
+    best only when every attempt has failed at the least amount."""
+    from polyplace_cli.nesting import search as search_mod
+
+    ell, sq = l_shape(4, 2), Shape.rectangle(0, 0, 2, 2)
+    parts = [Part("ell", "ell.dxf", ell, ell.area, quantity=3), Part("sq", "sq.dxf", sq, sq.area, quantity=3)]
+    budget = Budget(100_000)
+    types, items, engine = _setup([Sheet.parse_spec("strip:4")], parts, NestOptions(evaluations=100_000), budget)
+    search = Search(engine, items, budget, 0)
+    kind = engine.stock.kinds[0]
+    sheet = SheetState(kind, 1, kind.strip_length)
+    x = 0.0
+    for it in items:  # a loose row, as in test_the_squeeze_shortens_a_loose_strip_layout
+        pt = types[it.type]
+        o = pt.orientations[0]
+        b = pt.oriented(o).bounds
+        sheet = engine._place(sheet, pt, it, Candidate(o, x - b[0], -b[1], x - b[0] + b[2], 0.0, 0))
+        x += b[2] - b[0] + 0.15
+    loose = LayoutState((sheet,))
+    search.best, search.best_score = loose, score(loose, True)
+    while search._line is None:
+        search._squeeze_strip()
+    line = search._line
+    assert search.best is line  # it was the best when made
+    other = search.construct(tuple((it, -1) for it in items)).final  # as the order search would build one
+    search.best, search.best_score = other, score(other, True)
+    search._squeeze_strip()
+    assert search._sq is None or search._sq["placed"] == list(search._line.sheets[0].placed)
+    assert search._line is line or score(search._line, True)[1] < score(line, True)[1]
+    # a stall: every attempt failed at the least amount
+    monkeypatch.setattr(Separator, "separate", lambda self, limit: False)
+    search._sq = None
+    search._squeeze = search_mod.SQUEEZE_LEAST
+    for _ in range(search_mod.SQUEEZE_TRIES - 1):
+        search._squeeze_strip()
+        assert search._line is not None
+    search._squeeze_strip()
+    assert search._line is None and search._sq is None
+    search._squeeze_strip()
+    assert search._sq["placed"] == list(other.sheets[0].placed)  # it goes on from the best
+
+
 def test_a_squeeze_never_pushes_a_part_past_the_start_of_the_strip():
     """Regression: the squeeze moves the parts right of a random cut left by what it takes off the
     length. A part wider than the room left of the cut (jakobs1 has parts half the strip long)

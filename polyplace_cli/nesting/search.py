@@ -166,6 +166,7 @@ class Search:
         self._store = None  # the separator's part kinds and pair tables (penetration.PairStore), kept for the run
         self._squeeze = SQUEEZE_START
         self._sq: dict | None = None  # the squeeze under way (_squeeze_strip)
+        self._line: LayoutState | None = None  # the layout the squeezes go on from; None: the best
 
     # -- reporting ----------------------------------------------------------
     def _report(self, phase: str, state: LayoutState, improved: bool = False) -> None:
@@ -365,23 +366,30 @@ class Search:
     def _squeeze_strip(self) -> bool:
         """One attempt to separate the strip squeezed shorter (separate.py); True when the best improved.
 
-        An attempt starts from the best layout when there is no squeeze
-        under way, or when the best is now shorter than its target: the
-        parts right of a random cut move left by the amount taken off the
-        length (as sparrow narrows its strip), the rest only as far as the
-        new end needs. The amount starts at ``SQUEEZE_START`` of the length,
-        grows by half after a success (up to that) and halves after
-        ``SQUEEZE_TRIES`` failed attempts at one target (down to
-        ``SQUEEZE_LEAST``), when the squeeze starts again from the best.
-        Between those, a failed attempt leaves its least-overlap layout in a
-        pool; the next starts from one of the pool's better layouts with two
-        large parts swapped (sparrow's disruption), weights kept.
+        The squeezes go on from their own line: the last layout they
+        separated, whether or not the best is shorter. A layout the order
+        search builds bottom-left can be shorter than the line and still a
+        poor start, its parts locked against each other (jakobs1: the order
+        search found length 12 exactly, and at seed 0 no squeeze left it in
+        30 s, where the line the squeezes had made went on to 11.1). The line
+        moves to the best only when it stalls: every attempt failed at the
+        least amount.
+
+        An attempt squeezes the line: the parts right of a random cut move
+        left by the amount taken off the length (as sparrow narrows its
+        strip), the rest only as far as the new end needs. The amount starts
+        at ``SQUEEZE_START`` of the length, grows by half after a success (up
+        to that) and halves after ``SQUEEZE_TRIES`` failed attempts at one
+        target (down to ``SQUEEZE_LEAST``), when the squeeze starts again
+        from the line. Between those, a failed attempt leaves its
+        least-overlap layout in a pool; the next starts from one of the
+        pool's better layouts with two large parts swapped (sparrow's
+        disruption), weights kept.
         """
-        best = self.best
-        length = self.best_score[1]
+        line = self._line or self.best
         sq = self._sq
-        if sq is None or sq["limit"] >= length - self.tol:
-            sq = self._sq = self._squeeze_start(best, length)
+        if sq is None:
+            sq = self._sq = self._squeeze_start(line, score(line, True)[1])
         sep, limit = sq["sep"], sq["limit"]
         if sq["pool"]:
             pool = sq["pool"]
@@ -389,19 +397,22 @@ class Search:
             sep.load(*pool[k][1:])
             sep.disrupt(limit)
         if sep.separate(limit):
-            sheet = best.sheets[0]
+            sheet = line.sheets[0]
             squeezed = replace(sheet.with_placed(()), failed=frozenset())
             for p, opts, o, (x, y) in zip(sq["placed"], sq["orients"], sep.orient, sep.pos):
                 squeezed = self.engine.place_at(squeezed, p.item, opts[int(o)], float(x), float(y))
-            state = LayoutState((squeezed,), best.unplaced)
-            ok = self._verified(state) and self._offer(state)
+            state = LayoutState((squeezed,), line.unplaced)
             self._sq = None  # taken, or refused by the overlap rule: either way not a layout to go on from
-            if ok:
-                self._squeeze = min(SQUEEZE_START, self._squeeze * 1.5)
-            return ok
+            if not self._verified(state):
+                return False
+            self._line = state
+            self._squeeze = min(SQUEEZE_START, self._squeeze * 1.5)
+            return self._offer(state)
         sq["pool"].append((sep.total(), sep.orient.copy(), sep.pos.copy()))
         sq["pool"].sort(key=lambda e: e[0])
         if len(sq["pool"]) >= SQUEEZE_TRIES:
+            if self._squeeze <= SQUEEZE_LEAST:
+                self._line = None  # stalled: go on from the best
             self._squeeze = max(SQUEEZE_LEAST, self._squeeze * 0.5)
             self._sq = None
         return False
