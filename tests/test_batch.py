@@ -14,6 +14,8 @@ from polyplace_cli.batch import (BATCH_FILE, BatchReport, JobResult, Status, _fo
 from polyplace_cli.cli import app
 from polyplace_cli.errors import InputError
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def test_folder_names_are_stems_made_unique():
     paths = [Path("a/plate.toml"), Path("b/plate.toml"), Path("c/Plate.toml"), Path("d/my job.toml"),
@@ -184,3 +186,29 @@ def test_a_folder_of_jobs_gives_its_toml_files_in_order(tmp_path):
     (tmp_path / "none").mkdir()
     with pytest.raises(InputError, match="holds no .toml job file"):
         expand_jobs([tmp_path / "none"])
+
+
+def test_a_batch_after_a_strip_nest_in_the_same_process_does_not_hang(tmp_path):
+    """Regression: a strip nest compiles the separator's kernels in a thread (Search._warm_kernels);
+    run_batch then forked its workers while the thread held numba's and the import system's locks,
+    and the workers waited for them forever (the README's library example hung). A fork now waits for
+    the thread. An empty NUMBA_CACHE_DIR keeps the thread compiling for seconds."""
+    import os
+    import subprocess
+    import sys
+
+    code = f"""
+import os
+os.chdir({str(ROOT)!r})
+from polyplace_cli import nest
+from polyplace_cli.batch import run_batch
+from polyplace_cli.job import load_job
+sheets, parts, options = load_job("samples/ci/strip.toml").with_overrides(evaluations=5).resolve()
+nest(sheets, parts, options)
+report = run_batch(["samples/ci/strip.toml"], {str(tmp_path / "out")!r}, workers=1)
+print(report.exit_code)
+"""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "0"

@@ -205,6 +205,23 @@ def test_the_time_limit_is_honoured(tmp_path):
     assert summary["evaluations"] > 0
 
 
+
+def test_the_time_limit_holds_while_the_kernels_compile(tmp_path):
+    """Regression (CI): on a fresh install numba compiled the separator's kernels inside the first
+    squeeze, one call of several seconds that no limit interrupts: an 8 s limit ended after 13 s.
+    They compile in a thread from the start, and the first squeeze waits for them only as long as
+    the budget allows. An empty NUMBA_CACHE_DIR makes this run compile them (without the thread it
+    ended after 6.9 s)."""
+    limit = 3.0
+    parts = corpus.random_instance(tmp_path / "gen", seed=3, n_types=3)  # a constructive pass well under 1 s
+    run = corpus.run_cli(["nest", "strip:150", *parts, "--rotations", "0", "--time-limit", str(limit),
+                          "--out", str(tmp_path / "o"), "--json"], timeout=120,
+                         env={"POLYPLACE_STRICT": "0", "NUMBA_CACHE_DIR": str(tmp_path / "numba")})
+    assert run.returncode in (0, 1), run.stderr
+    summary = json.loads(run.stdout)
+    assert summary["seconds"] <= limit + max(1.0, 0.05 * limit), summary["seconds"]
+
+
 def test_the_time_limits_clock_starts_with_the_process():
     # before, it started when `nest` was reached, 2-3 s after the process on a loaded machine
     import subprocess

@@ -399,7 +399,6 @@ print("numba" in sys.modules)
     assert out.strip() == "False"
 
 
-
 def test_the_contact_greedy_passes_keep_to_their_share_of_the_work():
     """Regression (shapes0): the randomized contact-greedy passes may take GRASP_SHARE of the search's
     work, a separator move counting MOVE_COST of a placement. Their share was of the evaluations, a

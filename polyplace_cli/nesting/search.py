@@ -38,7 +38,9 @@ only when to stop.
 
 from __future__ import annotations
 
+import os
 import random
+import threading
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Callable
 
@@ -82,6 +84,21 @@ SQUEEZE_POOL_SPREAD = 0.25
 #: the separator keeps dense n x n matrices of overlaps and weights: 400 parts are 2.6 MB of them,
 #: 10,000 would be 1.6 GB, so longer strips are not squeezed
 SQUEEZE_MAX_PARTS = 400
+
+#: the threads compiling the separator's kernels (Search._warm_kernels)
+_WARMING: list[threading.Thread] = []
+
+
+def _before_fork() -> None:
+    """A process forked while a thread compiles (holding numba's and the import system's locks)
+    would wait for them forever (run_batch's workers after a nest did): the fork waits for it."""
+    for t in list(_WARMING):
+        t.join()
+    _WARMING.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(before=_before_fork)
 
 
 @dataclass(frozen=True)
@@ -167,6 +184,7 @@ class Search:
         self._squeeze = SQUEEZE_START
         self._sq: dict | None = None  # the squeeze under way (_squeeze_strip)
         self._line: LayoutState | None = None  # the layout the squeezes go on from; None: the best
+        self._warming: threading.Thread | None = None  # the separator's kernels compiling (_warm_kernels)
 
     # -- reporting ----------------------------------------------------------
     def _report(self, phase: str, state: LayoutState, improved: bool = False) -> None:
@@ -519,7 +537,42 @@ class Search:
         return Trace(tuple(out), snaps)
 
     # -- the run ----------------------------------------------------------------
+    def _warm_kernels(self) -> None:
+        """Where squeezes may come, compile the separator's kernels in a thread from the start.
+
+        On a fresh install numba compiles them on first use: several seconds
+        inside one call, where no time limit is read (an 8 s limit ended
+        after 13 s). The thread does it while the constructive pass runs, and
+        the first squeeze waits for it only as long as the budget allows
+        (_kernels_ready). It changes when work is done, never what: the
+        count and the layouts are the same.
+        """
+        if not self.strip or not 1 < len(self.items) <= SQUEEZE_MAX_PARTS:
+            return
+
+        def warm() -> None:
+            try:
+                from .separate import warm as compile_kernels
+
+                compile_kernels()
+            except Exception:  # pragma: no cover - the squeeze's own call raises it where it matters
+                pass
+
+        self._warming = threading.Thread(target=warm, name="polyplace-kernels", daemon=True)
+        _WARMING[:] = [t for t in _WARMING if t.is_alive()]
+        _WARMING.append(self._warming)
+        self._warming.start()
+
+    def _kernels_ready(self) -> None:
+        """Wait for the kernels' thread, reading the budget between short waits (raises Exhausted)."""
+        while self._warming is not None and self._warming.is_alive():
+            if self.budget.exhausted():
+                raise Exhausted()
+            self._warming.join(0.05)
+        self._warming = None
+
     def run(self, genome: Genome) -> LayoutState:
+        self._warm_kernels()
         try:
             trace = self.construct(genome, hard=False)
         except Exhausted:
@@ -562,6 +615,7 @@ class Search:
                         current, current_score = g, s
                 elif (self.strip and self._squeeze_turn(self.budget.count - search_start) and self._separable()):
                     kind = "squeeze"
+                    self._kernels_ready()
                     improved = self._squeeze_strip()
                 elif r < ORDER_SHARE:
                     kind = "order"

@@ -34,7 +34,7 @@ import numpy as np
 from .convex import convex_pieces
 from .penetration import PairStore, move_round, raw, shuffled
 
-__all__ = ["Piece", "Separator"]
+__all__ = ["Piece", "Separator", "warm"]
 
 #: trajectories of a round, the best kept (sparrow's workers)
 WORKERS = 2
@@ -336,3 +336,22 @@ class Separator:
             lo_x, lo_y, hi_x, hi_y = self.limits(i, x_limit)[o]
             p = centre[j] - ((bb[0] + bb[2]) / 2, (bb[1] + bb[3]) / 2)
             self._set(i, o, (min(max(p[0], lo_x), max(lo_x, hi_x)), min(max(p[1], lo_y), max(lo_y, hi_y))))
+
+
+def warm() -> None:
+    """Compile the kernels, or load them from numba's cache: two overlapping squares separated.
+
+    A fresh install compiles them on first use, several seconds in one call
+    that no time limit can interrupt; the search runs this in a thread
+    while its constructive pass goes on (Search._warm_kernels).
+    """
+    import shapely
+
+    from .budget import Budget
+
+    square = (shapely.box(0.0, 0.0, 1.0, 1.0),)
+    pieces = [Piece.of(square, square), Piece.of(square, square)]
+    sep = Separator(pieces, (0.0, 0.0, 3.0, 1.0), random.Random(0), Budget(), 1e-9, PairStore())
+    sep.load([0, 0], [(0.0, 0.0), (0.5, 0.0)])
+    sep.move(0, 3.0)
+    sep.separate(3.0)
