@@ -388,8 +388,8 @@ class Search:
         separated, whether or not the best is shorter. A layout the order
         search builds bottom-left can be shorter than the line and still a
         poor start, its parts locked against each other (jakobs1: the order
-        search found length 12 exactly, and at seed 0 no squeeze left it in
-        30 s, where the line the squeezes had made went on to 11.1). The line
+        search found length 12 exactly, and at seed 0 no squeeze got below
+        11.9 from it in 30 s; going on from their line, they reach 11.30). The line
         moves to the best only when it stalls: every attempt failed at the
         least amount.
 
