@@ -242,6 +242,20 @@ def test_a_round_stops_at_the_budgets_count():
     assert budget.count == made and (sep.pos == free.pos).all()
 
 
+def _strip_row(engine, types, items, gap: float) -> LayoutState:
+    """The items one after another along the strip at their first orientation, ``gap`` apart."""
+    kind = engine.stock.kinds[0]
+    sheet = SheetState(kind, 1, kind.strip_length)
+    x = 0.0
+    for it in items:
+        pt = types[it.type]
+        o = pt.orientations[0]
+        b = pt.oriented(o).bounds
+        sheet = engine._place(sheet, pt, it, Candidate(o, x - b[0], -b[1], x - b[0] + b[2], 0.0, 0))
+        x += b[2] - b[0] + gap
+    return LayoutState((sheet,))
+
+
 def test_the_squeeze_shortens_a_loose_strip_layout():
     """Parts spread along a strip with gaps between them: squeezing must close the gaps, and
     every layout it offers passes the placer's overlap rule."""
@@ -252,16 +266,7 @@ def test_the_squeeze_shortens_a_loose_strip_layout():
     budget = Budget(400)
     types, items, engine = _setup(sheets, parts, options, budget)
     search = Search(engine, items, budget, 0)
-    kind = engine.stock.kinds[0]
-    sheet = SheetState(kind, 1, kind.strip_length)
-    x = 0.0
-    for it in items:  # a loose row: one part after another, a gap of 0.15 between them
-        pt = types[it.type]
-        o = pt.orientations[0]
-        b = pt.oriented(o).bounds
-        sheet = engine._place(sheet, pt, it, Candidate(o, x - b[0], -b[1], x - b[0] + b[2], 0.0, 0))
-        x += b[2] - b[0] + 0.15
-    state = LayoutState((sheet,))
+    state = _strip_row(engine, types, items, gap=0.15)  # a loose row: a gap of 0.15 between parts
     search.best, search.best_score = state, score(state, True)
     loose = search.best_score[1]
     improved = 0
@@ -286,7 +291,7 @@ def test_the_squeezes_go_on_from_their_own_line_until_it_stalls(monkeypatch):
     """Regression (jakobs1, seed 0): the order search found a bottom-left layout of length 12
     exactly, shorter than the squeezes had reached; every squeeze then started from it, and none
     left it in 30 s (its parts locked against each other), where the squeezes' own layouts went on
-    to 11.1 at other seeds. The squeezes go on from the last layout they separated, and move to the
+    to 11.0 at seed 1. The squeezes go on from the last layout they separated, and move to the
     best only when every attempt has failed at the least amount."""
     from polyplace_cli.nesting import search as search_mod
 
@@ -295,16 +300,7 @@ def test_the_squeezes_go_on_from_their_own_line_until_it_stalls(monkeypatch):
     budget = Budget(100_000)
     types, items, engine = _setup([Sheet.parse_spec("strip:4")], parts, NestOptions(evaluations=100_000), budget)
     search = Search(engine, items, budget, 0)
-    kind = engine.stock.kinds[0]
-    sheet = SheetState(kind, 1, kind.strip_length)
-    x = 0.0
-    for it in items:  # a loose row, as in test_the_squeeze_shortens_a_loose_strip_layout
-        pt = types[it.type]
-        o = pt.orientations[0]
-        b = pt.oriented(o).bounds
-        sheet = engine._place(sheet, pt, it, Candidate(o, x - b[0], -b[1], x - b[0] + b[2], 0.0, 0))
-        x += b[2] - b[0] + 0.15
-    loose = LayoutState((sheet,))
+    loose = _strip_row(engine, types, items, gap=0.15)  # as in test_the_squeeze_shortens_a_loose_strip_layout
     search.best, search.best_score = loose, score(loose, True)
     while search._line is None:
         search._squeeze_strip()
@@ -338,16 +334,7 @@ def test_a_squeeze_never_pushes_a_part_past_the_start_of_the_strip():
     budget = Budget(100)
     types, items, engine = _setup([Sheet.parse_spec("strip:2")], parts, NestOptions(evaluations=100), budget)
     search = Search(engine, items, budget, 0)
-    kind = engine.stock.kinds[0]
-    sheet = SheetState(kind, 1, kind.strip_length)
-    x = 0.0
-    for it in items:  # the wide part at the start (its centre at 4.5 of 10), the square after it
-        pt = types[it.type]
-        o = pt.orientations[0]
-        b = pt.oriented(o).bounds
-        sheet = engine._place(sheet, pt, it, Candidate(o, x - b[0], -b[1], x - b[0] + b[2], 0.0, 0))
-        x += b[2] - b[0]
-    state = LayoutState((sheet,))
+    state = _strip_row(engine, types, items, gap=0.0)  # the wide part first (centre at 4.5 of 10), then the square
     search.best, search.best_score = state, score(state, True)
     cuts_past_the_wide_part = 0
     for _ in range(40):
