@@ -85,16 +85,16 @@ SQUEEZE_POOL_SPREAD = 0.25
 #: 10,000 would be 1.6 GB, so longer strips are not squeezed
 SQUEEZE_MAX_PARTS = 400
 
-#: the threads compiling the separator's kernels (Search._warm_kernels)
-_WARMING: list[threading.Thread] = []
+#: the name of the threads compiling the separator's kernels (Search._warm_kernels)
+_WARMING = "polyplace-kernels"
 
 
 def _before_fork() -> None:
     """A process forked while a thread compiles (holding numba's and the import system's locks)
     would wait for them forever (run_batch's workers after a nest did): the fork waits for it."""
-    for t in list(_WARMING):
-        t.join()
-    _WARMING.clear()
+    for t in threading.enumerate():
+        if t.name == _WARMING:
+            t.join()
 
 
 if hasattr(os, "register_at_fork"):
@@ -547,8 +547,8 @@ class Search:
         (_kernels_ready). It changes when work is done, never what: the
         count and the layouts are the same.
         """
-        if not self.strip or not 1 < len(self.items) <= SQUEEZE_MAX_PARTS:
-            return
+        if not self.strip or not 1 < len(self.items) <= SQUEEZE_MAX_PARTS or self.budget.limit == 0:
+            return  # no squeeze can come (evaluations=0: the constructive pass alone)
 
         def warm() -> None:
             try:
@@ -558,9 +558,7 @@ class Search:
             except Exception:  # pragma: no cover - the squeeze's own call raises it where it matters
                 pass
 
-        self._warming = threading.Thread(target=warm, name="polyplace-kernels", daemon=True)
-        _WARMING[:] = [t for t in _WARMING if t.is_alive()]
-        _WARMING.append(self._warming)
+        self._warming = threading.Thread(target=warm, name=_WARMING, daemon=True)
         self._warming.start()
 
     def _kernels_ready(self) -> None:
