@@ -212,3 +212,28 @@ print(report.exit_code)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "0"
+
+
+def test_a_batch_after_a_squeeze_in_the_same_process_does_not_hang(tmp_path):
+    """Regression: a squeeze makes the separator's thread pool once per process; run_batch's workers,
+    forked after it, inherited the pool without its threads, and their first round waited forever."""
+    import os
+    import subprocess
+    import sys
+
+    code = f"""
+import os
+os.chdir({str(ROOT)!r})
+from polyplace_cli import nest
+from polyplace_cli.batch import run_batch
+from polyplace_cli.job import load_job
+from polyplace_cli.nesting import separate
+sheets, parts, options = load_job("samples/ci/strip.toml").with_overrides(evaluations=3000).resolve()
+nest(sheets, parts, options)
+assert separate._POOLS, "the nest squeezed"
+report = run_batch(["samples/ci/strip.toml"], {str(tmp_path / "out")!r}, workers=1)
+print(report.exit_code)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip().splitlines()[-1] == "0"

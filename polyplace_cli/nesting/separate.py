@@ -80,6 +80,10 @@ def _pool(threads: int) -> ThreadPoolExecutor:
 
 
 _POOLS: dict[int, ThreadPoolExecutor] = {}
+if hasattr(os, "register_at_fork"):
+    # a forked process has none of the pools' threads: a round there waited for them forever
+    # (run_batch's workers, forked after a squeeze in the same process)
+    os.register_at_fork(after_in_child=_POOLS.clear)
 
 
 def _cores() -> int:
