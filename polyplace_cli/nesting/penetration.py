@@ -107,8 +107,7 @@ def _pair(dx, dy, t, pp, ppbox, axes, ax, zero):
     """Summed penetration of the pieces of table ``t`` at relative translation (dx, dy)."""
     pen = 0.0
     for q in range(pp[t, 0], pp[t, 1]):
-        b = ppbox[q]
-        if dx <= b[0] or dx >= b[1] or dy <= b[2] or dy >= b[3]:
+        if dx <= ppbox[q, 0] or dx >= ppbox[q, 1] or dy <= ppbox[q, 2] or dy >= ppbox[q, 3]:
             continue
         m = np.inf
         for a in range(axes[q, 0], axes[q, 1]):
@@ -124,21 +123,22 @@ def _pair(dx, dy, t, pp, ppbox, axes, ax, zero):
 
 
 @numba.njit(cache=True, nogil=True)
-def _table_with(j, mover, ck, x0, y0, x1, y1, kinds, boxes, table, missing, nmiss):
-    """The table of the mover (kind ``ck``, box x0..y1) against part ``j``: -1 when their boxes miss
-    (or ``j`` is the mover), -2 when it is not built yet (noted in ``missing``); and the missing count."""
-    if j == mover:
-        return -1, nmiss
-    B = boxes[j]
-    if not (x0 < B[2] and B[0] < x1 and y0 < B[3] and B[1] < y1):
-        return -1, nmiss
-    t = table[ck, kinds[j]]
-    if t < 0:
-        if nmiss < len(missing):
-            missing[nmiss, 0] = ck
-            missing[nmiss, 1] = kinds[j]
-        return -2, nmiss + 1
-    return t, nmiss
+def _meets(j, x0, y0, x1, y1, boxes):
+    """Whether part ``j``'s box meets the open box x0..y1.
+
+    Scalar reads, and a bool back: in the loop over the parts, a row view (``boxes[j]``) or a
+    helper returning a tuple each made the loop 15x slower (1.5 us against 0.1 us over 99 parts
+    on shirts), and the whole separator 3x slower."""
+    return x0 < boxes[j, 2] and boxes[j, 0] < x1 and y0 < boxes[j, 3] and boxes[j, 1] < y1
+
+
+@numba.njit(cache=True, nogil=True)
+def _note(missing, nmiss, a, b):
+    """Note the missing table (a, b) if there is room; the missing count after it."""
+    if nmiss < len(missing):
+        missing[nmiss, 0] = a
+        missing[nmiss, 1] = b
+    return nmiss + 1
 
 
 @numba.njit(cache=True, nogil=True)
@@ -146,13 +146,16 @@ def raw(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax
     """(n,) penetrations of part ``mover`` at (cx, cy), kind ``ck``, with each other part; and the missing count."""
     n = len(kinds)
     out = np.zeros(n)
-    kb = bounds[ck]
-    x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
+    x0, y0, x1, y1 = cx + bounds[ck, 0], cy + bounds[ck, 1], cx + bounds[ck, 2], cy + bounds[ck, 3]
     nmiss = 0
     for j in range(n):
-        t, nmiss = _table_with(j, mover, ck, x0, y0, x1, y1, kinds, boxes, table, missing, nmiss)
-        if t >= 0:
-            out[j] = _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
+        if j == mover or not _meets(j, x0, y0, x1, y1, boxes):
+            continue
+        t = table[ck, kinds[j]]
+        if t < 0:
+            nmiss = _note(missing, nmiss, ck, kinds[j])
+            continue
+        out[j] = _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
     return out, min(nmiss, len(missing))
 
 
@@ -182,12 +185,14 @@ def _normal(state):
 @numba.njit(cache=True, nogil=True)
 def _value(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w, bound, missing, nmiss):
     """Weighted overlap of the mover at (cx, cy), kind ``ck``, stopping once it reaches ``bound``."""
-    kb = bounds[ck]
-    x0, y0, x1, y1 = cx + kb[0], cy + kb[1], cx + kb[2], cy + kb[3]
+    x0, y0, x1, y1 = cx + bounds[ck, 0], cy + bounds[ck, 1], cx + bounds[ck, 2], cy + bounds[ck, 3]
     total = 0.0
     for j in range(len(kinds)):
-        t, nmiss = _table_with(j, mover, ck, x0, y0, x1, y1, kinds, boxes, table, missing, nmiss)
+        if j == mover or not _meets(j, x0, y0, x1, y1, boxes):
+            continue
+        t = table[ck, kinds[j]]
         if t < 0:
+            nmiss = _note(missing, nmiss, ck, kinds[j])
             continue
         total += w[j] * _pair(cx - pos[j, 0], cy - pos[j, 1], t, pp, ppbox, axes, ax, zero)
         if total >= bound:
