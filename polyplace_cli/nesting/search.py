@@ -70,8 +70,10 @@ GREEDY_COST = 300
 #: the search ends after this many moves in a row that asked the solver nothing
 IDLE_MOVES = 200
 #: share of the search's work that squeezing the strip may take, a separator move counting as
-#: MOVE_COST of a question to the solver (what it costs in time, about: 0.09 ms against 3-5 ms on
-#: dagli and shapes1), so that the share holds in time while the count stays the clock
+#: MOVE_COST of a question to the solver, so that the count stays the clock. Set when a move cost
+#: about 0.03 of a question in time; since b551660 it costs 0.011-0.031 (0.07-0.19 ms against 4-8 ms,
+#: 8 strips at 10 s), which gives squeezes about 80 % of the time. 0.015 (90 % of the time again)
+#: was tried at 30 s, seed 0: 8 of 12 strips lower (jakobs1 by 5.5 points), albano and dagli up by 0.7-1
 SQUEEZE_SHARE = 0.9
 MOVE_COST = 0.03
 #: the squeeze's first (and largest) share of the length, and its least
