@@ -1,6 +1,6 @@
 """Fixed-angle free space: polyplace vs the Clipper Minkowski-sum reference, in one run.
 
-    python benchmarks/bench_free_space.py [--peer-python /work/peer-venv/bin/python] [--write]
+    python benchmarks/bench_free_space.py [--peer-python ../peer-venv/bin/python] [--write]
 
 1. The issue's bench case (a 20-vertex non-convex part, a 120 x 80 container
    holding 30 placed 20-vertex non-convex parts, one angle): the instance is

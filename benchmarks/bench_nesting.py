@@ -11,9 +11,9 @@ For every instance in ../shared/data/instances/ (the strip ones and bins/):
 - every layout of polyplace written with ``io.write_layout`` and passed
   through ``check_layout``.
 
-Peers run in their own virtual environment (``--peer-python``, default
-/work/peer-venv/bin/python) through subprocess: no code of theirs is
-imported here. A peer that is not installed is reported as such.
+Peers run in their own virtual environment (``POLYPLACE_PEER_PYTHON``, default
+``../peer-venv/bin/python`` next to the checkout) through subprocess: no code of
+theirs is imported here. A peer that is not installed is reported as such.
 
     python benchmarks/bench_nesting.py                       # constructive, all instances
     python benchmarks/bench_nesting.py --time-limit 30 60 --write
@@ -41,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SHARED = Path(os.environ.get("POLYPLACE_SHARED", ROOT.parent / "shared"))
 INSTANCES = SHARED / "data" / "instances"
 ANCHORS = SHARED / "anchors"
-PEER_PYTHON = Path("/work/peer-venv/bin/python")
+PEER_PYTHON = Path(os.environ.get("POLYPLACE_PEER_PYTHON", ROOT.parent / "peer-venv" / "bin" / "python"))
 
 sys.path.insert(0, str(ROOT))
 
