@@ -128,7 +128,7 @@ def _meets(j, x0, y0, x1, y1, boxes):
 
     Scalar reads, and a bool back: in the loop over the parts, a row view (``boxes[j]``) or a
     helper returning a tuple each made the loop 15x slower (1.5 us against 0.1 us over 99 parts
-    on shirts), and the whole separator 3x slower."""
+    on shirts), and the separator 1.6-4.2x slower (benchmarks/bench_separator.py)."""
     return x0 < boxes[j, 2] and boxes[j, 0] < x1 and y0 < boxes[j, 3] and boxes[j, 1] < y1
 
 
