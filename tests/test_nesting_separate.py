@@ -242,6 +242,35 @@ def test_a_round_stops_at_the_budgets_count():
     assert budget.count == made and (sep.pos == free.pos).all()
 
 
+class _TimeUpAfterFirstAsk(Budget):
+    """A time limit that passes right after the first allowance of a round."""
+
+    def __init__(self):
+        super().__init__()
+        self.asked = 0
+
+    def allowance(self) -> int:
+        self.asked += 1
+        if self.asked > 1:
+            raise Exhausted()
+        return super().allowance()
+
+
+def test_a_round_that_builds_pair_tables_reads_the_time_limit_between_builds():
+    """Regression (CI): the first rounds of a squeeze build hundreds of pair tables, 1-2 ms each,
+    and the limit was read only between rounds: one round of 0.4 s ended an 8 s limit 1.2 s late
+    under load. The limit is now read after each batch of builds; the round's moves are not kept."""
+    budget = _TimeUpAfterFirstAsk()
+    sep = _crowd(0, 2, 1, budget)  # loaded at orientation 0: the tables at orientation 1 are not built
+    before = (sep.orient.copy(), sep.pos.copy())
+    tables = len(sep.store._pp.view)
+    with pytest.raises(Exhausted):
+        sep.round(4.0)
+    assert len(sep.store._pp.view) > tables  # it did stop between builds
+    assert (sep.orient == before[0]).all() and (sep.pos == before[1]).all()
+    assert budget.count == 0
+
+
 def _strip_row(engine, types, items, gap: float) -> LayoutState:
     """The items one after another along the strip at their first orientation, ``gap`` apart."""
     kind = engine.stock.kinds[0]

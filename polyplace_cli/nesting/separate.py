@@ -250,6 +250,11 @@ class Separator:
                 if w.miss:
                     self._build(w.missing, w.miss)
             pending = [w for w in pending if w.miss]
+            if pending:
+                # building tables takes time (the first rounds of a squeeze build hundreds, 1-2 ms each):
+                # the time limit is read between builds too, not only between rounds. A round of 0.4 s
+                # ended an 8 s limit 0.26 s late on an idle machine, 1.2 s late in CI
+                self.budget.allowance()
         self.budget.spend(max(w.moves for w in workers))
         if any(w.at < len(w.order) for w in workers):
             self.budget.allowance()  # it ran out inside the round: this raises
