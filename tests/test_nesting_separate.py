@@ -242,33 +242,34 @@ def test_a_round_stops_at_the_budgets_count():
     assert budget.count == made and (sep.pos == free.pos).all()
 
 
-class _TimeUpAfterFirstAsk(Budget):
-    """A time limit that passes right after the first allowance of a round."""
+class _TimeUp(Budget):
+    """A time limit that passes after ``asks`` allowances."""
 
-    def __init__(self):
+    def __init__(self, asks: int):
         super().__init__()
-        self.asked = 0
+        self.asks = asks
 
     def allowance(self) -> int:
-        self.asked += 1
-        if self.asked > 1:
+        self.asks -= 1
+        if self.asks < 0:
             raise Exhausted()
         return super().allowance()
 
 
-def test_a_round_that_builds_pair_tables_reads_the_time_limit_between_builds():
-    """Regression (CI): the first rounds of a squeeze build hundreds of pair tables, 1-2 ms each,
-    and the limit was read only between rounds: one round of 0.4 s ended an 8 s limit 1.2 s late
-    under load. The limit is now read after each batch of builds; the round's moves are not kept."""
-    budget = _TimeUpAfterFirstAsk()
-    sep = _crowd(0, 2, 1, budget)  # loaded at orientation 0: the tables at orientation 1 are not built
+def test_building_pair_tables_reads_the_time_limit():
+    """Regression (CI): the first load and rounds of a squeeze build hundreds of pair tables, a few
+    ms to 0.15 s each, and the limit was read only between rounds: an 8 s limit ended 1.2 s late
+    under load. The budget is read before each table is built, in a round (whose moves are then
+    not kept) and in a load."""
+    sep = _crowd(0, 2, 1)  # loaded at orientation 0: the tables at orientation 1 are not built
+    sep.budget = _TimeUp(1)
     before = (sep.orient.copy(), sep.pos.copy())
-    tables = len(sep.store._pp.view)
     with pytest.raises(Exhausted):
-        sep.round(4.0)
-    assert len(sep.store._pp.view) > tables  # it did stop between builds
+        sep.round(4.0)  # the round's own allowance, then the first table it lacks
     assert (sep.orient == before[0]).all() and (sep.pos == before[1]).all()
-    assert budget.count == 0
+    assert sep.budget.count == 0
+    with pytest.raises(Exhausted):
+        _crowd(0, 2, 1, _TimeUp(0))  # a load that needs tables, with no time left
 
 
 def _strip_row(engine, types, items, gap: float) -> LayoutState:

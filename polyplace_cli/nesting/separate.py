@@ -202,8 +202,14 @@ class Separator:
 
     # -- evaluation (penetration.py's kernels) ----------------------------------
     def _build(self, missing: np.ndarray, miss: int) -> None:
+        """Build the missing pair tables, reading the budget before each (``allowance`` raises when
+        none is left). The first load and rounds of a squeeze build hundreds, a few ms to 0.15 s
+        each: read only between rounds, the time limit of an 8 s run was passed by 0.4 s on an
+        idle machine (a load of 0.9 s, rounds of 0.6 s of builds) and by 1.2 s in CI. Counts
+        do not change while tables are built, so an evaluation budget stops where it did."""
         for a, b in {(int(a), int(b)) for a, b in missing[:miss]}:
             if self.store.table[a, b] < 0:
+                self.budget.allowance()
                 self.store.build(a, b)
 
     def _row(self, i: int, o: int, p) -> np.ndarray:
@@ -250,11 +256,6 @@ class Separator:
                 if w.miss:
                     self._build(w.missing, w.miss)
             pending = [w for w in pending if w.miss]
-            if pending:
-                # building tables takes time (the first rounds of a squeeze build hundreds, 1-2 ms each):
-                # the time limit is read between builds too, not only between rounds. A round of 0.4 s
-                # ended an 8 s limit 0.26 s late on an idle machine, 1.2 s late in CI
-                self.budget.allowance()
         self.budget.spend(max(w.moves for w in workers))
         if any(w.at < len(w.order) for w in workers):
             self.budget.allowance()  # it ran out inside the round: this raises
