@@ -5,8 +5,8 @@ squeezes as the search makes them (``Search._squeeze_strip``: a shorter
 length, the separator's rounds until nothing overlaps or its strikes run out,
 the separated layout verified and taken), with no time limit. A round counts
 the moves of the worker that made most, as the search's budget does. Run
-twice, the first to build the pair tables and compile the kernels; the
-second is timed.
+twice, the first to compile the kernels (or load them from numba's cache);
+the second is timed, and builds its own pair tables as a search does.
 
 The last column is a hash of the best layout at the end and of the count:
 equal between two versions of the code, the two made the same moves, and
@@ -64,7 +64,7 @@ def main(argv=None) -> int:
     print("| instance | attempts | separated | moves | time | moves a second | density | hash |")
     print("|---|---|---|---|---|---|---|---|")
     for name in a.instances:
-        squeezes(name, a.attempts)  # the pair tables built, the kernels compiled
+        squeezes(name, a.attempts)  # the kernels compiled
         ok, moves, secs, h, density = squeezes(name, a.attempts)
         print(f"| {name} | {a.attempts} | {ok} | {moves} | {secs:.2f} s | {moves / secs:,.0f} | {100 * density:.2f} % | {h} |",
               flush=True)

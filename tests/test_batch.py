@@ -188,35 +188,9 @@ def test_a_folder_of_jobs_gives_its_toml_files_in_order(tmp_path):
         expand_jobs([tmp_path / "none"])
 
 
-def test_a_batch_after_a_strip_nest_in_the_same_process_does_not_hang(tmp_path):
-    """Regression: a strip nest compiles the separator's kernels in a thread (Search._warm_kernels);
-    run_batch then forked its workers while the thread held numba's and the import system's locks,
-    and the workers waited for them forever (the README's library example hung). A fork now waits for
-    the thread. An empty NUMBA_CACHE_DIR keeps the thread compiling for seconds."""
-    import os
-    import subprocess
-    import sys
-
-    code = f"""
-import os
-os.chdir({str(ROOT)!r})
-from polyplace_cli import nest
-from polyplace_cli.batch import run_batch
-from polyplace_cli.job import load_job
-sheets, parts, options = load_job("samples/ci/strip.toml").with_overrides(evaluations=5).resolve()
-nest(sheets, parts, options)
-report = run_batch(["samples/ci/strip.toml"], {str(tmp_path / "out")!r}, workers=1)
-print(report.exit_code)
-"""
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env)
-    assert out.returncode == 0, out.stderr
-    assert out.stdout.strip().splitlines()[-1] == "0"
-
-
-def test_a_batch_after_a_squeeze_in_the_same_process_does_not_hang(tmp_path):
-    """Regression: a squeeze makes the separator's thread pool once per process; run_batch's workers,
-    forked after it, inherited the pool without its threads, and their first round waited forever."""
+def _batch_after_a_nest(tmp_path, evaluations: int, check: str = "", env=None):
+    """In a fresh process: a strip nest of samples/ci/strip.toml, then ``check``, then run_batch of
+    the same job with one forked worker; the batch must end (exit code 0) within the timeout."""
     import os
     import subprocess
     import sys
@@ -228,12 +202,27 @@ from polyplace_cli import nest
 from polyplace_cli.batch import run_batch
 from polyplace_cli.job import load_job
 from polyplace_cli.nesting import separate
-sheets, parts, options = load_job("samples/ci/strip.toml").with_overrides(evaluations=3000).resolve()
+sheets, parts, options = load_job("samples/ci/strip.toml").with_overrides(evaluations={evaluations}).resolve()
 nest(sheets, parts, options)
-assert separate._POOLS, "the nest squeezed"
+{check}
 report = run_batch(["samples/ci/strip.toml"], {str(tmp_path / "out")!r}, workers=1)
 print(report.exit_code)
 """
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                         env={**os.environ, **(env or {})})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().splitlines()[-1] == "0"
+
+
+def test_a_batch_after_a_strip_nest_in_the_same_process_does_not_hang(tmp_path):
+    """Regression: a strip nest compiles the separator's kernels in a thread (Search._warm_kernels);
+    run_batch then forked its workers while the thread held numba's and the import system's locks,
+    and the workers waited for them forever (the README's library example hung). A fork now waits for
+    the thread. An empty NUMBA_CACHE_DIR keeps the thread compiling for seconds."""
+    _batch_after_a_nest(tmp_path, 5, env={"NUMBA_CACHE_DIR": str(tmp_path / "numba")})
+
+
+def test_a_batch_after_a_squeeze_in_the_same_process_does_not_hang(tmp_path):
+    """Regression: a squeeze makes the separator's thread pool once per process; run_batch's workers,
+    forked after it, inherited the pool without its threads, and their first round waited forever."""
+    _batch_after_a_nest(tmp_path, 3000, check='assert separate._POOLS, "the nest squeezed"')

@@ -205,7 +205,6 @@ def test_the_time_limit_is_honoured(tmp_path):
     assert summary["evaluations"] > 0
 
 
-
 def test_the_time_limit_holds_while_the_kernels_compile(tmp_path):
     """Regression (CI): on a fresh install numba compiled the separator's kernels inside the first
     squeeze, one call of several seconds that no limit interrupts: an 8 s limit ended after 13 s.

@@ -148,6 +148,8 @@ def raw(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax
     out = np.zeros(n)
     x0, y0, x1, y1 = cx + bounds[ck, 0], cy + bounds[ck, 1], cx + bounds[ck, 2], cy + bounds[ck, 3]
     nmiss = 0
+    # the same loop head as _value's, written out: folded into one helper returning the table (an int,
+    # -1 or -2), it made the separator 2.3x slower on shirts (benchmarks/bench_separator.py)
     for j in range(n):
         if j == mover or not _meets(j, x0, y0, x1, y1, boxes):
             continue

@@ -29,8 +29,11 @@ import os
 import random
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
-import numpy as np
 
+import numpy as np
+import shapely
+
+from .budget import Budget
 from .convex import convex_pieces
 from .penetration import PairStore, move_round, raw, shuffled
 
@@ -355,10 +358,6 @@ def warm() -> None:
     that no time limit can interrupt; the search runs this in a thread
     while its constructive pass goes on (Search._warm_kernels).
     """
-    import shapely
-
-    from .budget import Budget
-
     square = (shapely.box(0.0, 0.0, 1.0, 1.0),)
     pieces = [Piece.of(square, square), Piece.of(square, square)]
     sep = Separator(pieces, (0.0, 0.0, 3.0, 1.0), random.Random(0), Budget(), 1e-9, PairStore())
