@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import random
+import threading
 
 import numpy as np
 import pytest
@@ -207,7 +208,7 @@ def test_a_round_keeps_the_worker_of_least_weighted_overlap_whatever_the_threads
     random stream; the round keeps the one of least weighted overlap. Threads change the time a
     round takes, never what it gives."""
     runs = []
-    for threads in (1, 2):
+    for threads in (1, 2, 3):
         sep = _crowd(seed, 3, threads)
         sep.weights = np.random.default_rng(seed).uniform(1, 3, size=(6, 6))
         sep.weights = (sep.weights + sep.weights.T) / 2
@@ -221,7 +222,55 @@ def test_a_round_keeps_the_worker_of_least_weighted_overlap_whatever_the_threads
             trail.append((sep.orient.tolist(), sep.pos.tolist()))
         assert len({str(w.order.tolist()) for w in sep._workers}) > 1 or len(sep._workers[0].order) < 2
         runs.append(trail)
-    assert runs[0] == runs[1]
+    assert runs[0] == runs[1] == runs[2]
+
+
+def test_an_error_in_a_helper_thread_reaches_the_round_and_the_helper_goes_on(monkeypatch):
+    """A round's second worker runs on a helper thread: what it raises is raised by the round,
+    after every worker has stopped, and the next rounds run as if nothing had happened."""
+    from polyplace_cli.nesting import separate
+
+    reference = _crowd(1, 2, 1)
+    for _ in range(3):
+        reference.round(4.0)
+    sep = _crowd(1, 2, 2)
+    run = separate.Separator._run
+    calls = []
+
+    def failing(self, w, *args):
+        calls.append(threading.current_thread().name)
+        if w is self._workers[1] and len(calls) <= 2:
+            raise RuntimeError("helper failed")
+        return run(self, w, *args)
+
+    monkeypatch.setattr(separate.Separator, "_run", failing)
+    with pytest.raises(RuntimeError, match="helper failed"):
+        sep.round(4.0)
+    assert "polyplace-separator" in calls  # it did run on a helper
+    monkeypatch.setattr(separate.Separator, "_run", run)
+    helper = separate._helpers(1)[0]
+    assert not helper.broken
+    fresh = _crowd(1, 2, 2)
+    for _ in range(3):
+        fresh.round(4.0)
+    assert fresh.pos.tolist() == reference.pos.tolist()
+    assert separate._helpers(1)[0] is helper  # the same thread went on serving
+
+
+def test_a_helper_whose_wait_was_interrupted_is_not_given_another_round(monkeypatch):
+    """Ctrl+C inside a round's wait leaves the helper's task running: the next round of that thread
+    must not take the task's end for its own, so it gets a new helper."""
+    from polyplace_cli.nesting import separate
+
+    first = separate._helpers(1)[0]
+    first.broken = True  # what an interrupted wait leaves
+    second = separate._helpers(1)[0]
+    assert second is not first and not second.broken
+    reference, sep = _crowd(2, 2, 1), _crowd(2, 2, 2)
+    for _ in range(3):
+        reference.round(4.0)
+        sep.round(4.0)
+    assert sep.pos.tolist() == reference.pos.tolist()
 
 
 def test_a_round_stops_at_the_budgets_count():

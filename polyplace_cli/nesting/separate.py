@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import os
 import random
-from concurrent.futures import ThreadPoolExecutor
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,18 +75,71 @@ class Piece:
                    np.array([g.bounds for g in grown], dtype=float), conv, gconv)
 
 
-def _pool(threads: int) -> ThreadPoolExecutor:
-    """The threads the workers of a round run in (the kernels release the GIL), made once per process."""
-    if threads not in _POOLS:
-        _POOLS[threads] = ThreadPoolExecutor(threads, thread_name_prefix="polyplace-separator")
-    return _POOLS[threads]
+class _Helper:
+    """A thread that runs one call at a time for the thread that made it, handed over with two locks.
+
+    A round's workers run side by side, one on the calling thread and the
+    others on helpers (the kernels release the GIL). With a
+    ThreadPoolExecutor (its queue, futures and their conditions) a round took
+    60-90 µs to start and 60 µs to end, a quarter of a round on dagli; with
+    two locks the same moves take 8-19 % less time (bench_separator.py, the
+    median of three runs alternated with the executor's).
+    """
+
+    def __init__(self) -> None:
+        self._go, self._done = threading.Lock(), threading.Lock()
+        self._go.acquire()
+        self._done.acquire()
+        self._task = None
+        self._error: BaseException | None = None
+        self.broken = False  # a wait was interrupted: its task may still run, so it gets no other
+        threading.Thread(target=self._loop, name="polyplace-separator", daemon=True).start()
+
+    def _loop(self) -> None:
+        while True:
+            self._go.acquire()
+            try:
+                self._task()
+            except BaseException as e:  # handed to the caller by wait()
+                self._error = e
+            self._task = None
+            self._done.release()
+
+    def start(self, task) -> None:
+        self._task = task
+        self._go.release()
+
+    def wait(self) -> BaseException | None:
+        """Wait for the task; what it raised, if anything."""
+        try:
+            self._done.acquire()
+        except BaseException:  # a signal handler raised (KeyboardInterrupt) while the task runs
+            self.broken = True
+            raise
+        error, self._error = self._error, None
+        return error
 
 
-_POOLS: dict[int, ThreadPoolExecutor] = {}
+def _helpers(k: int) -> list[_Helper]:
+    """``k`` helpers of the calling thread, made once per thread: a thread's helpers serve it alone,
+    and a thread's rounds never overlap."""
+    got = _HELPERS.__dict__.setdefault("helpers", [])
+    got[:] = [h for h in got if not h.broken]
+    while len(got) < k:
+        got.append(_Helper())
+    return got[:k]
+
+
+def _fresh() -> None:
+    global _HELPERS
+    _HELPERS = threading.local()
+
+
+_HELPERS = threading.local()
 if hasattr(os, "register_at_fork"):
-    # a forked process has none of the pools' threads: a round there waited for them forever
+    # a forked process has none of the helpers' threads: a round there waited for them forever
     # (run_batch's workers, forked after a squeeze in the same process)
-    os.register_at_fork(after_in_child=_POOLS.clear)
+    os.register_at_fork(after_in_child=_fresh)
 
 
 def _cores() -> int:
@@ -165,6 +218,7 @@ class Separator:
         workers = WORKERS if workers is None else workers
         self._workers = [_Worker(n, rng.getrandbits(64)) for _ in range(workers)]
         self.threads = min(workers, _cores()) if threads is None else threads
+        self._lim = None  # (x_limit, _limits(x_limit)) of the last round
 
     # -- state ----------------------------------------------------------------
     def load(self, orient, pos) -> None:
@@ -247,14 +301,23 @@ class Separator:
         """Run ``workers`` to the end of their orders (every part of them, or only those that overlap),
         building the pair tables they lack between runs."""
         allowed = self.budget.allowance()
-        limits = self._limits(x_limit)
+        if self._lim is None or self._lim[0] != x_limit:
+            self._lim = (x_limit, self._limits(x_limit))
+        limits = self._lim[1]
         pending = workers
         while pending:
-            if self.threads > 1 and len(pending) > 1:
-                list(_pool(self.threads).map(lambda w: self._run(w, limits, allowed, every), pending))
-            else:
-                for w in pending:
+            t = max(1, min(self.threads, len(pending)))
+            groups = [pending[k::t] for k in range(t)]  # the first on this thread, the others on helpers
+            helpers = _helpers(t - 1)
+            for h, group in zip(helpers, groups[1:]):
+                h.start(lambda group=group: [self._run(w, limits, allowed, every) for w in group])
+            try:
+                for w in groups[0]:
                     self._run(w, limits, allowed, every)
+            finally:
+                errors = [e for e in [h.wait() for h in helpers] if e is not None]
+            if errors:
+                raise errors[0]
             for w in pending:
                 if w.miss:
                     self._build(w.missing, w.miss)
