@@ -257,16 +257,30 @@ def test_an_error_in_a_helper_thread_reaches_the_round_and_the_helper_goes_on(mo
     assert separate._helpers(1)[0] is helper  # the same thread went on serving
 
 
-def test_a_helper_whose_wait_was_interrupted_is_not_given_another_round(monkeypatch):
-    """Ctrl+C inside a round's wait leaves the helper's task running: the next round of that thread
-    must not take the task's end for its own, so it gets a new helper."""
+def test_helpers_whose_wait_was_interrupted_are_not_given_another_round():
+    """Ctrl+C inside a round's wait leaves the helpers' tasks running: the next round of that thread
+    must not take their ends for its own, so every helper not waited for is broken and replaced."""
     from polyplace_cli.nesting import separate
 
-    first = separate._helpers(1)[0]
-    first.broken = True  # what an interrupted wait leaves
-    second = separate._helpers(1)[0]
-    assert second is not first and not second.broken
-    reference, sep = _crowd(2, 2, 1), _crowd(2, 2, 2)
+    class Interrupted:  # the first helper's lock, as a signal handler raising in its acquire leaves it
+        def acquire(self):
+            raise KeyboardInterrupt
+
+        def release(self):
+            pass
+
+    first, second = separate._helpers(2)
+    gate = threading.Event()
+    first.start(gate.wait)
+    second.start(gate.wait)
+    first._done = Interrupted()
+    with pytest.raises(KeyboardInterrupt):
+        separate._wait_all([first, second])
+    assert first.broken and second.broken
+    gate.set()
+    fresh = separate._helpers(2)
+    assert not {id(h) for h in fresh} & {id(first), id(second)} and not any(h.broken for h in fresh)
+    reference, sep = _crowd(2, 3, 1), _crowd(2, 3, 3)
     for _ in range(3):
         reference.round(4.0)
         sep.round(4.0)

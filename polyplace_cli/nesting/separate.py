@@ -130,6 +130,22 @@ def _helpers(k: int) -> list[_Helper]:
     return got[:k]
 
 
+def _wait_all(helpers: list[_Helper]) -> list[BaseException]:
+    """Wait for every helper's task; what they raised. Interrupted, the helpers not yet waited for
+    are broken too: their tasks' ends would otherwise be taken for the next round's."""
+    errors = []
+    for k, h in enumerate(helpers):
+        try:
+            e = h.wait()
+        except BaseException:
+            for rest in helpers[k + 1:]:
+                rest.broken = True
+            raise
+        if e is not None:
+            errors.append(e)
+    return errors
+
+
 def _fresh() -> None:
     global _HELPERS
     _HELPERS = threading.local()
@@ -315,7 +331,7 @@ class Separator:
                 for w in groups[0]:
                     self._run(w, limits, allowed, every)
             finally:
-                errors = [e for e in [h.wait() for h in helpers] if e is not None]
+                errors = _wait_all(helpers)
             if errors:
                 raise errors[0]
             for w in pending:
