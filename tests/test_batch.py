@@ -223,6 +223,7 @@ def test_a_batch_after_a_strip_nest_in_the_same_process_does_not_hang(tmp_path):
 
 
 def test_a_batch_after_a_squeeze_in_the_same_process_does_not_hang(tmp_path):
-    """Regression: a squeeze makes the separator's thread pool once per process; run_batch's workers,
-    forked after it, inherited the pool without its threads, and their first round waited forever."""
+    """Regression: a squeeze makes the separator's threads once per process (a thread pool then, the
+    calling thread's helpers now); run_batch's workers, forked after it, inherited them without their
+    threads, and their first round waited forever."""
     _batch_after_a_nest(tmp_path, 3000, check='assert separate._HELPERS.helpers, "the nest squeezed"')
