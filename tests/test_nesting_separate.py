@@ -287,6 +287,27 @@ def test_helpers_whose_wait_was_interrupted_are_not_given_another_round():
     assert sep.pos.tolist() == reference.pos.tolist()
 
 
+def test_a_threads_helpers_end_with_it(monkeypatch):
+    """Each thread that separates gets its own helpers; when it ends, they end too (a server calling
+    nest from a thread per request would otherwise keep one idle thread per request for ever)."""
+    from polyplace_cli.nesting import separate
+
+    monkeypatch.setattr(separate, "_HELPER_POLL", 0.01)
+    made = []
+
+    def job():
+        sep = _crowd(3, 2, 2)
+        sep.round(4.0)
+        made.extend(separate._helpers(1))
+
+    worker = threading.Thread(target=job)
+    worker.start()
+    worker.join()
+    assert made  # the round ran its second worker on a helper of that thread
+    made[0].thread.join(timeout=5)
+    assert not made[0].thread.is_alive()
+
+
 def test_a_round_stops_at_the_budgets_count():
     """The moves of a round are counted on the budget; one that would go past an evaluation budget
     ends inside the round, at exactly the count (the rerun of a time-limited run stops where it did)."""

@@ -93,11 +93,16 @@ class _Helper:
         self._task = None
         self._error: BaseException | None = None
         self.broken = False  # a wait was interrupted: its task may still run, so it gets no other
-        threading.Thread(target=self._loop, name="polyplace-separator", daemon=True).start()
+        self._owner = threading.current_thread()
+        self.thread = threading.Thread(target=self._loop, name="polyplace-separator", daemon=True)
+        self.thread.start()
 
     def _loop(self) -> None:
         while True:
-            self._go.acquire()
+            if not self._go.acquire(timeout=_HELPER_POLL):
+                if not self._owner.is_alive():
+                    return  # its thread has ended: nothing can hand it a task any more
+                continue
             try:
                 self._task()
             except BaseException as e:  # handed to the caller by wait()
@@ -152,6 +157,8 @@ def _fresh() -> None:
 
 
 _HELPERS = threading.local()
+#: seconds between an idle helper's looks at whether the thread it serves is still alive
+_HELPER_POLL = 1.0
 if hasattr(os, "register_at_fork"):
     # a forked process has none of the helpers' threads: a round there waited for them forever
     # (run_batch's workers, forked after a squeeze in the same process)
