@@ -116,11 +116,7 @@ class _Helper:
 
     def wait(self) -> BaseException | None:
         """Wait for the task; what it raised, if anything."""
-        try:
-            self._done.acquire()
-        except BaseException:  # a signal handler raised (KeyboardInterrupt) while the task runs
-            self.broken = True
-            raise
+        self._done.acquire()
         error, self._error = self._error, None
         return error
 
@@ -136,14 +132,15 @@ def _helpers(k: int) -> list[_Helper]:
 
 
 def _wait_all(helpers: list[_Helper]) -> list[BaseException]:
-    """Wait for every helper's task; what they raised. Interrupted, the helpers not yet waited for
-    are broken too: their tasks' ends would otherwise be taken for the next round's."""
+    """Wait for every helper's task; what they raised. Interrupted (a signal handler raising,
+    KeyboardInterrupt), the helpers not yet waited for are broken: their tasks may still run, and
+    their ends would otherwise be taken for the next round's."""
     errors = []
     for k, h in enumerate(helpers):
         try:
             e = h.wait()
         except BaseException:
-            for rest in helpers[k + 1:]:
+            for rest in helpers[k:]:
                 rest.broken = True
             raise
         if e is not None:
