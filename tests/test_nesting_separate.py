@@ -225,6 +225,25 @@ def test_a_round_keeps_the_worker_of_least_weighted_overlap_whatever_the_threads
     assert runs[0] == runs[1] == runs[2]
 
 
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 12), st.integers(0, 2**32 - 1), st.floats(0.0, 1.0))
+def test_the_weights_grow_as_the_numpy_formula_to_the_bit(n, seed, share_hit):
+    """guided local search's update, compiled (penetration.grow_weights), against the numpy it
+    replaced: pairs in collision times growth plus their share of the deepest overlap, the others
+    decayed but never below 1; no overlap at all leaves the weights as they are."""
+    rng = np.random.default_rng(seed)
+    overlap = np.where(rng.random((n, n)) < share_hit, rng.exponential(1.0, (n, n)) * 10.0 ** rng.integers(-12, 3), 0.0)
+    weights = rng.uniform(0.5, 1e3, (n, n))
+    hit = overlap > 0
+    want = weights.copy()
+    if hit.any():
+        rel = overlap / max(float(overlap.max()), 1e-300)
+        want = np.where(hit, weights * (1.3 + rel), np.maximum(1.0, weights * 0.95))
+    got = weights.copy()
+    penetration.grow_weights(got, overlap, 1.3, 0.95)
+    assert got.tobytes() == want.tobytes()
+
+
 def test_an_error_in_a_helper_thread_reaches_the_round_and_the_helper_goes_on(monkeypatch):
     """A round's second worker runs on a helper thread: what it raises is raised by the round,
     after every worker has stopped, and the next rounds run as if nothing had happened."""

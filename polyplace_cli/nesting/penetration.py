@@ -262,6 +262,33 @@ def best_move(mover, o0, kind_of, limits, size, n_global, n_local, scales, patte
 
 # -- a whole round of moves -------------------------------------------------------
 @numba.njit(cache=True, nogil=True)
+def grow_weights(weights, overlap, growth, decay):
+    """In place, guided local search's update: a pair in collision weighs ``growth`` plus its share of the
+    deepest overlap times more, the others ``decay`` times as much but never less than 1.
+
+    Two passes over the matrices where numpy made seven with their temporaries (the mask, its
+    test, the maximum, the share, the growth, the decay, the choice): 39 µs against 7 µs for 99
+    parts (shirts), 2.2 ms against 0.07 ms for 300, once a round. The same operations in the same
+    order, so the weights are numpy's to the bit (bench_separator's hashes are unchanged)."""
+    n, m = overlap.shape
+    top = 0.0
+    for i in range(n):
+        for j in range(m):
+            if overlap[i, j] > top:
+                top = overlap[i, j]
+    if top <= 0.0:
+        return
+    top = max(top, 1e-300)
+    for i in range(n):
+        for j in range(m):
+            v = overlap[i, j]
+            if v > 0.0:
+                weights[i, j] = weights[i, j] * (growth + v / top)
+            else:
+                weights[i, j] = max(1.0, weights[i, j] * decay)
+
+
+@numba.njit(cache=True, nogil=True)
 def shuffled(items, state):
     """``items`` in a random order from the stream (Fisher-Yates)."""
     out = items.copy()

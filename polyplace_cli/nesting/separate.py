@@ -35,7 +35,7 @@ import shapely
 
 from .budget import Budget
 from .convex import convex_pieces
-from .penetration import PairStore, move_round, raw, shuffled
+from .penetration import PairStore, grow_weights, move_round, raw, shuffled
 
 __all__ = ["Piece", "Separator", "warm"]
 
@@ -271,7 +271,10 @@ class Separator:
 
     def colliding(self) -> list[int]:
         """The parts that overlap another."""
-        return [int(i) for i in np.flatnonzero(self.overlap.sum(axis=1) > 0)]
+        return [int(i) for i in self._colliding()]
+
+    def _colliding(self) -> np.ndarray:
+        return np.flatnonzero(self.overlap.sum(axis=1) > 0).astype(np.int64)
 
     def total(self) -> float:
         """The summed penetration of every overlapping pair (unweighted)."""
@@ -354,10 +357,12 @@ class Separator:
         w.state, w.missing, w.order = self._state, self._missing, np.array([i], dtype=np.int64)
         self._rounds([w], x_limit, every=True)
 
-    def round(self, x_limit: float) -> None:
-        """Every overlapping part moved once, in random order, by each worker from the same layout; the
-        layout of least weighted overlap is kept (sparrow's ``move_items_multi``; ties go to the first)."""
-        coll = np.flatnonzero(self.overlap.sum(axis=1) > 0).astype(np.int64)
+    def round(self, x_limit: float, coll: np.ndarray | None = None) -> None:
+        """Every overlapping part (``coll``, the indices of ``_colliding()``, when the caller has them)
+        moved once, in random order, by each worker from the same layout; the layout of least weighted
+        overlap is kept (sparrow's ``move_items_multi``; ties go to the first)."""
+        if coll is None:
+            coll = self._colliding()
         for w in self._workers:
             w.load(self, shuffled(coll, w.state))
         self._rounds(self._workers, x_limit)
@@ -367,12 +372,7 @@ class Separator:
     # -- the separation ----------------------------------------------------------
     def _grow_weights(self) -> None:
         """Pairs still in collision weigh more (the deeper, the more); the others relax towards 1."""
-        ov = self.overlap
-        hit = ov > 0
-        if hit.any():
-            rel = ov / max(float(ov.max()), 1e-300)
-            self.weights = np.where(hit, self.weights * (WEIGHT_GROWTH + rel),
-                                    np.maximum(1.0, self.weights * WEIGHT_DECAY))
+        grow_weights(self.weights, self.overlap, WEIGHT_GROWTH, WEIGHT_DECAY)
 
     def separate(self, x_limit: float) -> bool:
         """Move parts until none overlaps (True) or the strikes run out (False, least overlap kept).
@@ -388,10 +388,10 @@ class Separator:
         while strikes < STRIKES:
             start, idle = best_total, 0
             while idle < PATIENCE:
-                coll = self.colliding()
-                if not coll:
+                coll = self._colliding()
+                if not len(coll):
                     return True
-                self.round(x_limit)
+                self.round(x_limit, coll)
                 t = self.total()
                 if t == 0:
                     return True
