@@ -236,6 +236,25 @@ def test_the_time_limits_clock_starts_with_the_process():
     assert second < 0.1  # a mark is used once; a run inside another program starts when it starts
 
 
+def test_the_clock_does_not_count_the_wait_of_a_shell_that_execs_polyplace():
+    """Regression: ``sh -c "install && polyplace nest ..."`` execs polyplace in the shell's process,
+    whose start is the fork: the README's first command reported its nest, 3 s of work, as 34.6 s,
+    the pip install's time included, and a time limit would have lost it. A wait before the exec
+    (here 3 s of sleep) is not counted; Python's own start still is (the test above)."""
+    import shlex
+    import subprocess
+    import sys
+
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the process's age is read from /proc on Linux only")
+    code = ("import time\n"
+            "from polyplace_cli.cli import _clock\n"
+            "_clock.mark(); print(time.monotonic() - _clock.run_started())")
+    cmd = f"sleep 3; exec {shlex.quote(sys.executable)} -c {shlex.quote(code)}"
+    out = subprocess.run(["sh", "-c", cmd], capture_output=True, text=True, timeout=60, check=True)
+    assert float(out.stdout) < 1.0, out.stdout
+
+
 def test_a_time_limit_shorter_than_the_constructive_pass_is_honoured(tmp_path):
     """Regression: the constructive pass ignored the deadline (--time-limit 1 on 297 parts ran ~20 s)."""
     shirts = need_shared(SHIRTS)

@@ -8,6 +8,16 @@ take 0.3 s on a quiet machine and 2-3 s on a loaded one. ``main`` calls
 (/proc/self/stat, clock ticks since boot) gives its age, elsewhere the clock
 starts at ``mark()``. A command run inside another program (``app`` called
 in-process, as the tests do) starts its clock when it starts.
+
+A process's start is its fork, and an ``exec`` keeps it: ``sh -c "pip
+install ... && polyplace nest ..."`` runs ``polyplace`` in the shell's own
+process when it is the last command, so the age read was the shell's, and the
+nest of the README's first command reported 34.6 s for 3 s of work (a
+``--time-limit`` would have lost the 30 s of the install). Python's start is
+work, not waiting: an age more than ``MAX_WAIT`` times the CPU time the
+process has used (and over ``FLOOR`` s) is a wait before the ``exec``, and the
+clock starts at ``mark()`` instead. On a loaded machine the start takes 2-3 s
+for about 0.3 s of CPU, well inside.
 """
 
 from __future__ import annotations
@@ -18,6 +28,10 @@ import time
 __all__ = ["mark", "run_started"]
 
 _marked: float | None = None
+
+#: an age is Python's own start when it is at most FLOOR seconds or MAX_WAIT times the CPU time used
+FLOOR = 1.0
+MAX_WAIT = 20.0
 
 
 def _age_from_proc() -> float | None:
@@ -31,7 +45,10 @@ def _age_from_proc() -> float | None:
     except (OSError, ValueError, IndexError, AttributeError):
         return None
     # a wrong reading must never extend the budget nor eat it whole
-    return age if 0.0 <= age < 60.0 else None
+    if not 0.0 <= age < 60.0:
+        return None
+    # an exec after a wait keeps the process's start: that wait is not this run's
+    return age if age <= max(FLOOR, MAX_WAIT * time.process_time()) else None
 
 
 def mark() -> None:
