@@ -16,8 +16,9 @@ nest of the README's first command reported 34.6 s for 3 s of work (a
 ``--time-limit`` would have lost the 30 s of the install). Python's start is
 work, not waiting: an age more than ``MAX_WAIT`` times the CPU time the
 process has used (and over ``FLOOR`` s) is a wait before the ``exec``, and the
-clock starts at ``mark()`` instead. On a loaded machine the start takes 2-3 s
-for about 0.3 s of CPU, well inside.
+clock starts at ``mark()`` instead. From Python's start to ``mark()`` took
+0.04-0.046 s for 0.035-0.04 s of CPU on this machine, quiet: a start slowed by
+load stays under the floor unless it is slowed some 25 times.
 """
 
 from __future__ import annotations
