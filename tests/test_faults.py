@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import shlex
 import signal
 import subprocess
 import sys
@@ -241,10 +242,6 @@ def test_the_clock_does_not_count_the_wait_of_a_shell_that_execs_polyplace():
     whose start is the fork: the README's first command reported its nest, 3 s of work, as 34.6 s,
     the pip install's time included, and a time limit would have lost it. A wait before the exec
     (here 3 s of sleep) is not counted; Python's own start still is (the test above)."""
-    import shlex
-    import subprocess
-    import sys
-
     if not sys.platform.startswith("linux"):
         pytest.skip("the process's age is read from /proc on Linux only")
     code = ("import time\n"

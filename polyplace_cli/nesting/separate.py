@@ -269,11 +269,8 @@ class Separator:
         """(orientations, 4): the translations keeping part ``i`` inside the box cut at ``x_limit``."""
         return self._limits(x_limit)[self._koff[i]:self._koff[i + 1]]
 
-    def colliding(self) -> list[int]:
-        """The parts that overlap another."""
-        return [int(i) for i in self._colliding()]
-
-    def _colliding(self) -> np.ndarray:
+    def colliding(self) -> np.ndarray:
+        """The indices of the parts that overlap another."""
         return np.flatnonzero(self.overlap.sum(axis=1) > 0).astype(np.int64)
 
     def total(self) -> float:
@@ -358,11 +355,11 @@ class Separator:
         self._rounds([w], x_limit, every=True)
 
     def round(self, x_limit: float, coll: np.ndarray | None = None) -> None:
-        """Every overlapping part (``coll``, the indices of ``_colliding()``, when the caller has them)
+        """Every overlapping part (``coll``, ``colliding()``, when the caller has it)
         moved once, in random order, by each worker from the same layout; the layout of least weighted
         overlap is kept (sparrow's ``move_items_multi``; ties go to the first)."""
         if coll is None:
-            coll = self._colliding()
+            coll = self.colliding()
         for w in self._workers:
             w.load(self, shuffled(coll, w.state))
         self._rounds(self._workers, x_limit)
@@ -370,10 +367,6 @@ class Separator:
         _copy(self, self._workers[int(np.argmin(loss))])
 
     # -- the separation ----------------------------------------------------------
-    def _grow_weights(self) -> None:
-        """Pairs still in collision weigh more (the deeper, the more); the others relax towards 1."""
-        grow_weights(self.weights, self.overlap, WEIGHT_GROWTH, WEIGHT_DECAY)
-
     def separate(self, x_limit: float) -> bool:
         """Move parts until none overlaps (True) or the strikes run out (False, least overlap kept).
 
@@ -388,7 +381,7 @@ class Separator:
         while strikes < STRIKES:
             start, idle = best_total, 0
             while idle < PATIENCE:
-                coll = self._colliding()
+                coll = self.colliding()
                 if not len(coll):
                     return True
                 self.round(x_limit, coll)
@@ -400,7 +393,8 @@ class Separator:
                     best_total, best = t, (self.orient.copy(), self.pos.copy())
                 else:
                     idle += 1
-                self._grow_weights()
+                # pairs still in collision weigh more (the deeper, the more); the others relax towards 1
+                grow_weights(self.weights, self.overlap, WEIGHT_GROWTH, WEIGHT_DECAY)
             strikes = strikes + 1 if best_total >= 0.98 * start else 0
             self.load(*best)
         return False
