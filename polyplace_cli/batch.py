@@ -25,6 +25,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import socket
 import tempfile
 import time
@@ -217,7 +218,7 @@ def execute(task: Task) -> JobResult:
         if task.version != __version__:  # an environment to fix, not the job's input: ERROR
             raise PolyplaceError(f"this worker runs polyplace {__version__}, the client {task.version}: "
                                  "install the same version on both")
-        with tempfile.TemporaryDirectory(prefix="polyplace-job-") as tmp:
+        with tempfile.TemporaryDirectory(prefix="polyplace-job-", dir=_SCRATCH) as tmp:
             job = task.job if task.inputs is None else _materialize(task, Path(tmp) / "in")
             layout = _nest(job, start)
             out = Path(tmp) / "out"
@@ -450,13 +451,24 @@ def run_batch(
     return report
 
 
-#: the worker processes' view of which jobs they started (set by ``_init_worker``)
+#: set in each local worker by ``_init_worker``: which jobs it started, and where its scratch folders go
 _STARTED = None
+_SCRATCH: str | None = None
 
 
-def _init_worker(started) -> None:
-    global _STARTED
-    _STARTED = started
+def _init_worker(started, scratch: str) -> None:
+    """A local worker leaves Ctrl-C and SIGTERM to the batch's own process, which stops it.
+
+    A terminal sends SIGINT to the whole process group, and a cluster's
+    scheduler often SIGTERM. A KeyboardInterrupt in the worker could land in a
+    finalizer (a temporary folder's), where Python prints a traceback and goes
+    on; the batch's process kills its workers instead, and removes their
+    scratch folders, which all lie in ``scratch``.
+    """
+    global _STARTED, _SCRATCH
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    _STARTED, _SCRATCH = started, scratch
 
 
 def _execute_tracked(task: Task) -> JobResult:
@@ -476,36 +488,58 @@ def _run_local(tasks: list[Task], workers: int, finish: Callable[[JobResult], No
 
     context = multiprocessing.get_context()
     started = context.Array("b", max(t.index for t in tasks) + 1, lock=False)
+    scratch = tempfile.mkdtemp(prefix="polyplace-batch-")
     attempts = {t.index: 0 for t in tasks}
     pending = list(tasks)
-    while pending:
-        for t in pending:
-            started[t.index] = 0
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context,
-                                   initializer=_init_worker, initargs=(started,))
-        futures: dict[Future, Task] = {}
-        try:
+    try:
+        while pending:
             for t in pending:
-                futures[pool.submit(_execute_tracked, t)] = t
-            pending = []
-            remaining = set(futures)
-            while remaining:
-                done, remaining = wait(remaining, return_when=FIRST_COMPLETED)
-                for f in done:
-                    t = futures[f]
-                    try:
-                        result = f.result()
-                    except BrokenProcessPool:
-                        attempts[t.index] += started[t.index]
-                        if attempts[t.index] >= ATTEMPTS:
-                            finish(JobResult(t.index, t.name, str(t.job.path), Status.ERROR,
-                                             message=f"its worker process died {ATTEMPTS} times",
-                                             attempts=attempts[t.index]))
-                        else:
-                            pending.append(t)
-                        continue
-                    result.attempts = attempts[t.index] + 1
-                    finish(result)
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-        pending.sort(key=lambda t: t.index)
+                started[t.index] = 0
+            pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context,
+                                       initializer=_init_worker, initargs=(started, scratch))
+            try:
+                _run_pool(pool, pending, attempts, started, finish)
+            except BaseException:  # Ctrl-C: stop the running jobs now, not once they finish
+                _kill_workers(pool)
+                raise
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
+            pending.sort(key=lambda t: t.index)
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+def _run_pool(pool: ProcessPoolExecutor, pending: list[Task], attempts: dict[int, int], started,
+              finish: Callable[[JobResult], None]) -> None:
+    """Run ``pending`` on ``pool``; leave in ``pending`` the jobs to run again on a new pool."""
+    futures: dict[Future, Task] = {}
+    for t in pending:
+        futures[pool.submit(_execute_tracked, t)] = t
+    pending.clear()
+    remaining = set(futures)
+    while remaining:
+        done, remaining = wait(remaining, return_when=FIRST_COMPLETED)
+        for f in done:
+            t = futures[f]
+            try:
+                result = f.result()
+            except BrokenProcessPool:
+                attempts[t.index] += started[t.index]
+                if attempts[t.index] >= ATTEMPTS:
+                    finish(JobResult(t.index, t.name, str(t.job.path), Status.ERROR,
+                                     message=f"its worker process died {ATTEMPTS} times",
+                                     attempts=attempts[t.index]))
+                else:
+                    pending.append(t)
+                continue
+            result.attempts = attempts[t.index] + 1
+            finish(result)
+
+
+def _kill_workers(pool: ProcessPoolExecutor) -> None:
+    """SIGKILL the pool's processes: no Python runs in them after, so none can print a traceback."""
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        try:
+            process.kill()
+        except (OSError, ValueError):  # already gone, or closed
+            pass

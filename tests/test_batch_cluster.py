@@ -207,24 +207,43 @@ quantity = 2
     assert la["sheets"] == lb["sheets"] and la["unplaced"] == lb["unplaced"]
 
 
-def test_ctrl_c_stops_the_batch_and_says_which_jobs_finished(jobs, tmp_path):
+@pytest.mark.parametrize("how", ["ctrl-c", "sigterm"])
+def test_ctrl_c_stops_the_batch_and_says_which_jobs_finished(jobs, tmp_path, how):
+    """Ctrl-C (SIGINT to the whole process group) or SIGTERM to the batch's process:
+    the running job stops at once, not when it finishes; no traceback, no scratch folder left.
+
+    Regression: the workers took the terminal's SIGINT too, and a KeyboardInterrupt
+    landing in a temporary folder's finalizer printed a traceback (about 1 run in 8)."""
     import subprocess
     import sys
 
-    long = [j for j in jobs if j.stem == "long"]
+    long = [j for j in jobs if j.stem == "long"][0]
+    endless = tmp_path / "endless.toml"  # would run a minute
+    endless.write_text(long.read_text().replace("evaluations = 150", "time_limit = 60")
+                       .replace('source = "parts/', f'source = "{long.parent.as_posix()}/parts/'))
     exe = Path(sys.executable).parent / "polyplace"
     out = tmp_path / "out"
-    proc = subprocess.Popen([str(exe), "batch", *map(str, long * 3), "--workers", "1", "--out", str(out)],
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
-    time.sleep(2.5)  # started, and inside the first job
-    os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
-    _, err = proc.communicate(timeout=60)
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    proc = subprocess.Popen([str(exe), "batch", str(long), str(endless), str(long), "--workers", "1", "--out", str(out)],
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env={**os.environ, "TMPDIR": str(scratch)})
+    deadline = time.monotonic() + 60
+    while not (out / "long").is_dir() and time.monotonic() < deadline:  # the first job done: inside the endless one
+        time.sleep(0.05)
+    time.sleep(1.0)
+    if how == "ctrl-c":
+        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole process group
+    else:
+        os.kill(proc.pid, signal.SIGTERM)  # as `kill`, or a scheduler at its time limit
+    _, err = proc.communicate(timeout=30)  # the endless job had some 58 s to go
     assert proc.returncode == 130, err
-    assert "Traceback" not in err and "interrupted" in err
+    assert "Traceback" not in err and "Exception ignored" not in err and "interrupted" in err, err
     summary = json.loads((out / BATCH_FILE).read_text())
     statuses = [j["status"] for j in summary["jobs"]]
-    assert len(statuses) == 3 and statuses[-1] == "interrupted", statuses
+    assert statuses == ["ok", "interrupted", "interrupted"], statuses
     assert not [p for p in out.iterdir() if p.name.startswith(".")], "no temporary folder left"
+    assert not list(scratch.iterdir()), "no scratch folder left"
     for j in summary["jobs"]:
         assert (out / j["name"]).is_dir() == (j["status"] == "ok")
 

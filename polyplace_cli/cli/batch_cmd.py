@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import signal
 import sys
 from pathlib import Path
 from typing import List, Optional
@@ -51,9 +53,9 @@ def batch(
             typer.echo(progress_line(result, done, total), err=True)
 
     try:
-        report = run_batch(jobs, out, workers=workers, scheduler=scheduler, shared_storage=shared_storage,
-                           progress=progress,
-                           started=live.start if live is not None else None)
+        with _sigterm_as_ctrl_c():
+            report = run_batch(jobs, out, workers=workers, scheduler=scheduler, shared_storage=shared_storage,
+                               progress=progress, started=live.start if live is not None else None)
     finally:
         if live is not None:
             live.close()
@@ -63,6 +65,25 @@ def batch(
     counts = ", ".join(f"{summary['stats'][k]} {k}" for k in ("ok", "unplaced", "invalid", "error", "interrupted") if summary["stats"][k])
     typer.echo(f"{len(report.results)} jobs: {counts}; summary in {report.out / 'batch.json'}", err=True)
     raise typer.Exit(report.exit_code)
+
+
+@contextlib.contextmanager
+def _sigterm_as_ctrl_c():
+    """SIGTERM (a cluster scheduler's time limit, ``kill``) stops the batch as Ctrl-C does:
+    the workers are stopped, ``batch.json`` lists the unfinished jobs, exit 130."""
+
+    def handler(signum, frame):
+        raise KeyboardInterrupt
+
+    try:
+        old = signal.signal(signal.SIGTERM, handler)
+    except ValueError:  # not the main thread (embedded use): leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, old)
 
 
 class _Display:
