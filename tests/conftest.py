@@ -16,6 +16,30 @@ INSTANCES = SHARED / "data" / "instances"
 os.environ.setdefault("POLYPLACE_STRICT", "1")
 
 
+def wait_for_cpu(proc, seconds: float, timeout: float = 120.0) -> None:
+    """Wait until the process ``proc`` has used ``seconds`` of CPU time (and at least that long).
+
+    A test that signals a run "once it is searching" waits for work done, not
+    for wall time: on a loaded machine (CI, two test workers) a run's start,
+    imports and reading can take longer than any fixed sleep. Without /proc
+    (not Linux), it sleeps ``seconds``.
+    """
+    import time
+
+    time.sleep(seconds)
+    stat = Path(f"/proc/{proc.pid}/stat")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            return
+        used = (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+        if used >= seconds:
+            return
+        time.sleep(0.05)
+
+
 def need_shared(path: Path) -> Path:
     """Skip the calling test, with a reason, when ../shared is not there."""
     if not path.exists():

@@ -17,6 +17,7 @@ import ezdxf
 import pytest
 from typer.testing import CliRunner
 
+from conftest import wait_for_cpu
 from polyplace_cli.checking import check_layout
 from polyplace_cli.cli import app
 
@@ -224,7 +225,7 @@ def test_sigint_writes_the_best_layout_found_so_far(tmp_path):
                              "strip:30", *parts, "--evaluations", "100000000", "--out", str(out), "--json"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env={**os.environ, "POLYPLACE_STRICT": "0"})
-    time.sleep(4.0)
+    wait_for_cpu(proc, 4.0)  # searching by then, however slow the start
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=60)
     assert proc.returncode == 0, stderr

@@ -29,7 +29,7 @@ import ezdxf
 import pytest
 
 import corpus
-from conftest import INSTANCES, need_shared
+from conftest import INSTANCES, need_shared, wait_for_cpu
 from polyplace_cli.checking import check_layout
 
 SHIRTS = INSTANCES / "shirts.json"
@@ -74,7 +74,7 @@ def _whole(out: Path) -> list[str]:
 
 
 def _wait_for_search(proc: subprocess.Popen, seconds: float) -> None:
-    time.sleep(seconds)
+    wait_for_cpu(proc, seconds)  # searching by then, however slow the start
     assert proc.poll() is None, "the run ended before it was interrupted: " + proc.stderr.read()
 
 
