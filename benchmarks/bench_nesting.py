@@ -18,6 +18,11 @@ theirs is imported here. A peer that is not installed is reported as such.
     python benchmarks/bench_nesting.py                       # constructive, all instances
     python benchmarks/bench_nesting.py --time-limit 30 60 --write
     python benchmarks/bench_nesting.py --profile shirts      # where the time goes
+    python benchmarks/bench_nesting.py baldacci1 baldacci2 --rotations 8 --time-limit 30
+
+``--rotations R`` (as ``nest --rotations``) puts every part at those
+rotations instead of the instance's own: the bins/ items give no
+``allowed_orientations``, which the format reads as any angle.
 
 ``--write`` replaces the ``## Nesting`` section of BENCHMARKS.md.
 """
@@ -57,8 +62,17 @@ def instance_files(names: list[str] | None) -> list[Path]:
     return files
 
 
+#: the rotations every part is given instead of the instance's (--rotations), or None
+ROTATIONS = None
+
+
 def load(path: Path):
-    return io.read_sheets(path), io.read_parts(path)
+    parts = io.read_parts(path)
+    if ROTATIONS is not None:
+        import dataclasses
+
+        parts = [dataclasses.replace(p, rotations=ROTATIONS) for p in parts]
+    return io.read_sheets(path), parts
 
 
 def density(layout) -> float:
@@ -140,7 +154,14 @@ def main(argv=None) -> int:
     ap.add_argument("--write", action="store_true", help="replace the ## Nesting section of BENCHMARKS.md")
     ap.add_argument("--profile", metavar="NAME", help="cProfile the constructive pass and the search of one instance")
     ap.add_argument("--peer-python", type=Path, default=None, help=f"default {PEER_PYTHON}")
+    ap.add_argument("--rotations", metavar="R", default=None,
+                    help="every part at these rotations (as nest --rotations) instead of the instance's; "
+                         "for bins/ (the peers, strip packers, keep the instance's)")
     a = ap.parse_args(argv)
+    if a.rotations is not None:
+        from polyplace_cli.model import Rotations
+
+        globals()["ROTATIONS"] = Rotations.parse(a.rotations)
     if a.peer_python is not None:
         globals()["PEER_PYTHON"] = a.peer_python
     if not INSTANCES.exists():
