@@ -236,6 +236,32 @@ def test_sigint_writes_the_best_layout_found_so_far(tmp_path):
 
 
 
+def test_a_layout_names_the_parts_whose_own_rotations_were_in_force(tmp_path):
+    """Regression: layout.json's options said rotations [0, 90, 180, 270] (the default) for a run
+    whose parts all turned freely (an instance's items without allowed_orientations)."""
+    sq = dxf(tmp_path / "sq.dxf", rect(0, 0, 30, 10))
+    bar = dxf(tmp_path / "bar.dxf", rect(0, 0, 40, 5))
+    job = tmp_path / "job.toml"
+    job.write_text('[sheet]\nsource = "100x100"\n\n[[parts]]\nsource = "sq.dxf"\nrotations = [0, 180]\n'
+                   'mirror = true\n\n[[parts]]\nsource = "bar.dxf"\n\n[options]\nrotations = 2\n')
+    res = runner.invoke(app, ["nest", "--job", str(job), "--out", str(tmp_path), "--json"])
+    assert res.exit_code == 0, res.output
+    lay = json.loads((tmp_path / "layout.json").read_text())
+    assert lay["options"]["rotations"] == [0.0, 180.0] and lay["options"]["mirror"] is False
+    # the bar follows the options; the square's own rotations equal them, its mirror does not
+    assert lay["options"]["per_part"] == [{"part": "sq", "source": "sq.dxf", "rotations": [0.0, 180.0],
+                                           "mirror": True}]
+    assert json.loads(res.stdout)["options"]["per_part"] == lay["options"]["per_part"]
+    assert check_layout(tmp_path / "layout.json").ok
+
+
+def test_a_layout_of_parts_that_follow_the_options_has_no_per_part_entry(tmp_path):
+    sq = dxf(tmp_path / "sq.dxf", rect(0, 0, 30, 10))
+    res, lay = nest(tmp_path, "100x100", sq, "--rotations", "any")
+    assert res.exit_code == 0, res.output
+    assert lay["options"]["rotations"] == "any" and "per_part" not in lay["options"]
+
+
 def test_a_job_layout_checks_from_any_folder(tmp_path, monkeypatch):
     """Regression: `nest --job` named sources relative to the job, `check` looks relative to the layout."""
     import ezdxf

@@ -114,7 +114,7 @@ def nest(sheets: list[Sheet], parts: list[Part], options: NestOptions,
     search = Search(engine, items, budget, options.seed, progress, limit, options.evaluations)
     best = search.run(tuple((it, -1) for it in items))
 
-    layout = Layout(units=_units(sheets, parts, options), options=options.to_json())
+    layout = Layout(units=_units(sheets, parts, options), options=_options_json(parts, options))
     for k, sh in enumerate(best.sheets, start=1):
         placements = [Placement(types[p.item.type].part, p.item.copy, p.x, p.y, p.orientation.angle,
                                 p.orientation.mirrored) for p in sh.placed]
@@ -129,6 +129,21 @@ def nest(sheets: list[Sheet], parts: list[Part], options: NestOptions,
                           max((s.length() or 0.0 for s in layout.sheets), default=0.0) if search.strip else None,
                           False, limit, options.evaluations))
     return layout
+
+
+def _options_json(parts: list[Part], options: NestOptions) -> dict:
+    """The options in force: ``options``, and under ``per_part`` the parts whose own rotations or
+    mirror (a job file's ``[[parts]]``, an instance's ``allowed_orientations``) replaced them."""
+    out = options.to_json()
+    own = []
+    for p in parts:
+        rot = options.rotations if p.rotations is None else p.rotations
+        mirror = options.mirror if p.mirror is None else p.mirror
+        if rot.describe() != options.rotations.describe() or mirror != options.mirror:
+            own.append({"part": p.name, "source": p.source, "rotations": rot.describe(), "mirror": mirror})
+    if own:
+        out["per_part"] = own
+    return out
 
 
 def _units(sheets: list[Sheet], parts: list[Part], options: NestOptions) -> str:
