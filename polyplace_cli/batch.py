@@ -498,7 +498,7 @@ def _run_local(tasks: list[Task], workers: int, finish: Callable[[JobResult], No
             pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=context,
                                        initializer=_init_worker, initargs=(started, scratch))
             try:
-                _run_pool(pool, pending, attempts, started, finish)
+                pending = _run_pool(pool, pending, attempts, started, finish)
             except BaseException:  # Ctrl-C: stop the running jobs now, not once they finish
                 _kill_workers(pool)
                 raise
@@ -509,13 +509,11 @@ def _run_local(tasks: list[Task], workers: int, finish: Callable[[JobResult], No
         shutil.rmtree(scratch, ignore_errors=True)
 
 
-def _run_pool(pool: ProcessPoolExecutor, pending: list[Task], attempts: dict[int, int], started,
-              finish: Callable[[JobResult], None]) -> None:
-    """Run ``pending`` on ``pool``; leave in ``pending`` the jobs to run again on a new pool."""
-    futures: dict[Future, Task] = {}
-    for t in pending:
-        futures[pool.submit(_execute_tracked, t)] = t
-    pending.clear()
+def _run_pool(pool: ProcessPoolExecutor, tasks: list[Task], attempts: dict[int, int], started,
+              finish: Callable[[JobResult], None]) -> list[Task]:
+    """Run ``tasks`` on ``pool``; return those to run again on a new pool (their worker died)."""
+    futures = {pool.submit(_execute_tracked, t): t for t in tasks}
+    again: list[Task] = []
     remaining = set(futures)
     while remaining:
         done, remaining = wait(remaining, return_when=FIRST_COMPLETED)
@@ -530,10 +528,11 @@ def _run_pool(pool: ProcessPoolExecutor, pending: list[Task], attempts: dict[int
                                      message=f"its worker process died {ATTEMPTS} times",
                                      attempts=attempts[t.index]))
                 else:
-                    pending.append(t)
+                    again.append(t)
                 continue
             result.attempts = attempts[t.index] + 1
             finish(result)
+    return again
 
 
 def _kill_workers(pool: ProcessPoolExecutor) -> None:
