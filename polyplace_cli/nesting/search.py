@@ -38,12 +38,12 @@ only when to stop.
 
 from __future__ import annotations
 
-import os
 import random
 import threading
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Callable
 
+from .. import warming
 from .budget import Budget, Exhausted
 from .construct import Engine, LayoutState
 from .items import Item
@@ -86,21 +86,6 @@ SQUEEZE_POOL_SPREAD = 0.25
 #: the separator keeps dense n x n matrices of overlaps and weights: 400 parts are 2.6 MB of them,
 #: 10,000 would be 1.6 GB, so longer strips are not squeezed
 SQUEEZE_MAX_PARTS = 400
-
-#: the name of the threads compiling the separator's kernels (Search._warm_kernels)
-_WARMING = "polyplace-kernels"
-
-
-def _before_fork() -> None:
-    """A process forked while a thread compiles (holding numba's and the import system's locks)
-    would wait for them forever (run_batch's workers after a nest did): the fork waits for it."""
-    for t in threading.enumerate():
-        if t.name == _WARMING:
-            t.join()
-
-
-if hasattr(os, "register_at_fork"):
-    os.register_at_fork(before=_before_fork)
 
 
 @dataclass(frozen=True)
@@ -553,15 +538,11 @@ class Search:
             return  # no squeeze can come (evaluations=0: the constructive pass alone)
 
         def warm() -> None:
-            try:
-                from .separate import warm as compile_kernels
+            from .separate import warm as compile_kernels
 
-                compile_kernels()
-            except Exception:  # pragma: no cover - the squeeze's own call raises it where it matters
-                pass
+            compile_kernels()
 
-        self._warming = threading.Thread(target=warm, name=_WARMING, daemon=True)
-        self._warming.start()
+        self._warming = warming.start(warm)
 
     def _kernels_ready(self) -> None:
         """Wait for the kernels' thread, reading the budget between short waits (raises Exhausted)."""

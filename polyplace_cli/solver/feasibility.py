@@ -16,7 +16,8 @@ one valid polygon at a time is robust, and an STRtree query tests many
 placements at once.
 
 A test has two stages. The eroded pieces reject fast what reaches deeper
-than the allowance. What passes and comes within the allowance of a piece is
+than the allowance (in a compiled kernel, meets.py, once it is compiled; in
+shapely's trees before, and for parts and pieces of thousands of edges). What passes and comes within the allowance of a piece is
 then measured against the piece itself by the checker's rule (ALGORITHM.md
 §7, checking/kernel.py): the overlap, or the part beyond the sheet, is
 touching only when no piece of it is thicker (2 area / perimeter) than the
@@ -36,6 +37,7 @@ import numpy as np
 import shapely
 
 from ..geometry import Shape, Tolerance, rotation_matrix
+from .meets import MAX_PAIR_WORK, FlatPieces, meets_any, ready
 from .types import ObstacleSet
 
 __all__ = ["AllowedRegion", "OVERLAP_ALLOWANCE", "depths"]
@@ -52,6 +54,9 @@ _SETTLE_STEPS = np.array([(dx, dy) for k in (1, 2, 4, 8) for dx, dy in ((0, k), 
 
 #: per placed shape (by identity, while it lives): its eroded material
 _ERODED: "weakref.WeakKeyDictionary[Shape, dict]" = weakref.WeakKeyDictionary()
+
+#: per part (by identity, while it lives) and angle: its arrays for the compiled first stage
+_PART_ARRAYS: "weakref.WeakKeyDictionary[Shape, dict]" = weakref.WeakKeyDictionary()
 
 
 def _erode(g, d: float):
@@ -111,7 +116,7 @@ class AllowedRegion:
 
     @property
     def pieces(self) -> list:
-        return [e for level, _, _ in self._levels for e, _ in level]
+        return [e for level, *_ in self._levels for e, _ in level]
 
     def contains(self, part: Shape, angle: float, us: np.ndarray, exact: bool = True) -> np.ndarray:
         """For each translation ``u`` (rows of ``us``): does the placed part avoid every forbidden
@@ -123,18 +128,26 @@ class AllowedRegion:
         if len(us) > step:  # the placed copies' vertices bound the memory of one call
             return np.concatenate([self.contains(part, angle, us[i:i + step], exact)
                                    for i in range(0, len(us), step)])
-        polys = self.placed(part, angle, us)
         ok = np.ones(len(us), dtype=bool)
-        for _, tree, _ in self._levels:
-            hit, _ = tree.query(polys, predicate="intersects")
-            ok[hit] = False
+        pv, pnext, pbox = _part_arrays(part, angle)
+        compiled = ready(len(us))
+        polys = None
+        for _, tree, _, flat in self._levels:
+            if compiled and len(pv) * flat.max_edges <= MAX_PAIR_WORK:
+                meets_any(pv, pnext, pbox, us, flat, ok)
+            else:  # many edges a pair: shapely's prepared polygons index them
+                if polys is None:
+                    polys = self.placed(part, angle, us)
+                hit, _ = tree.query(polys, predicate="intersects")
+                ok[hit] = False
         if exact and ok.any():
             idx = np.flatnonzero(ok)
+            near = self.placed(part, angle, us[idx]) if polys is None else polys[idx]
             reach = 1.01 * OVERLAP_ALLOWANCE * self.tol.position
-            for level, tree, raw in self._levels:
-                qi, ti = tree.query(polys[idx], predicate="dwithin", distance=reach)
+            for level, tree, raw, _ in self._levels:
+                qi, ti = tree.query(near, predicate="dwithin", distance=reach)
                 if len(qi):
-                    thick = depths(shapely.intersection(polys[idx[qi]], raw[ti])) > self.tol.position
+                    thick = depths(shapely.intersection(near[qi], raw[ti])) > self.tol.position
                     ok[idx[qi[thick]]] = False
         return ok
 
@@ -181,8 +194,25 @@ def _push(levels: tuple, pieces: list) -> tuple:
         new = levels.pop()[0] + new
     raw = np.empty(len(new), dtype=object)
     raw[:] = [g for _, g in new]
-    levels.append((new, shapely.STRtree([e for e, _ in new]), raw))
+    eroded = [e for e, _ in new]
+    levels.append((new, shapely.STRtree(eroded), raw, FlatPieces(eroded)))
     return tuple(levels)
+
+
+def _part_arrays(part: Shape, angle: float):
+    """The part's vertices at ``angle`` (as ``placed`` makes them), each one's next in its ring, and
+    their box, for the compiled test (memoized per part and angle while the part lives)."""
+    per = _PART_ARRAYS.setdefault(part, {})
+    got = per.get(angle)
+    if got is None:
+        R = rotation_matrix(angle)
+        rings = [r @ R.T for r in part.rings]
+        pv = np.ascontiguousarray(np.concatenate(rings))
+        starts = np.cumsum([0] + [len(r) for r in rings])
+        nxt = np.arange(1, len(pv) + 1)
+        nxt[starts[1:] - 1] = starts[:-1]
+        got = per[angle] = (pv, nxt.astype(np.int64), np.concatenate([pv.min(axis=0), pv.max(axis=0)]))
+    return got
 
 
 def depths(geoms) -> np.ndarray:

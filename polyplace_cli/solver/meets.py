@@ -1,0 +1,120 @@
+"""The first stage of the feasibility test, compiled: does a translated part meet a forbidden piece?
+
+``AllowedRegion.contains`` rejects a translation when the placed part meets
+(shares a point with) an eroded forbidden piece. Asked through shapely, each
+translation is a new polygon, prepared and queried against a tree: about
+10 µs a translation, a quarter to a third of the constructive pass. The same
+predicate here is a loop over the pieces whose boxes meet the part's, with
+early exits, on flat arrays made once per tree level.
+
+Two closed polygons (holes included) meet exactly when an edge of one meets
+an edge of the other, or, with no edges meeting, one lies inside the other:
+then a vertex of the part lies in the piece's material, or a vertex of one of
+the piece's components lies in the part's (even-odd over all rings, so a
+piece inside a hole of the part is outside it). The orientation tests are in
+plain doubles, where GEOS's are exact: they can differ only where a vertex
+lies within rounding of an edge, which for an eroded piece is an overlap of
+exactly the allowance, touching by either answer. A rejection here is final;
+an acceptance still goes through the second stage (the checker's rule,
+through shapely) where it is used, and every placement through the checker.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import shapely
+
+from .. import warming
+
+__all__ = ["FlatPieces", "meets_any", "ready", "warm", "MAX_PAIR_WORK", "WARM_AFTER"]
+
+#: part edges x piece edges above which a level is left to shapely (whose trees index edges)
+MAX_PAIR_WORK = 1 << 16
+
+
+#: translations asked through shapely before the kernel is worth numba's import (0.2 s) and its
+#: compilation or loading from the cache (0.2 s, seconds on a fresh install): a nest of a few
+#: parts never imports numba (a batch of small jobs would pay it in every worker)
+WARM_AFTER = 2000
+
+_READY = threading.Event()
+_STARTED = threading.Lock()
+_KERNELS = None  # the module _meets_kernel, once imported
+_asked = 0
+
+
+def ready(translations: int = 0) -> bool:
+    """Is the kernel compiled? Once ``WARM_AFTER`` translations have been asked, the next call
+    starts importing numba and compiling the kernel, or loading it from numba's cache, in a
+    thread (warming.py); until that is done the callers ask shapely, as fast as before."""
+    global _asked
+    if _READY.is_set():
+        return True
+    _asked += translations
+    if _asked >= WARM_AFTER and _STARTED.acquire(blocking=False):  # held for good: one thread ever
+        warming.start(warm)
+    return False
+
+
+def warm() -> None:
+    """Import and compile (or load) the kernel now, in this thread."""
+    global _KERNELS
+    from . import _meets_kernel
+
+    _KERNELS = _meets_kernel
+    square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
+    ok = np.ones(2, dtype=bool)
+    meets_any(square, np.array([1, 2, 3, 0], dtype=np.int64), np.array([0.0, 0.0, 1.0, 1.0]),
+              np.array([(0.5, 0.5), (3.0, 3.0)]), FlatPieces([shapely.box(0.0, 0.0, 1.0, 1.0)]), ok)
+    if ok.tolist() != [False, True]:  # pragma: no cover - a broken build: stay on shapely
+        return
+    _READY.set()
+
+
+class FlatPieces:
+    """Polygons (or multipolygons) as flat arrays for the kernel, sorted by their least x."""
+
+    def __init__(self, geoms):
+        geoms = np.asarray(geoms, dtype=object)
+        n = len(geoms)
+        box = shapely.bounds(geoms).reshape(n, 4) if n else np.zeros((0, 4))
+        order = np.argsort(box[:, 0], kind="stable")
+        geoms, box = geoms[order], box[order]
+        self.box = np.ascontiguousarray(box)
+        self.maxw = float((box[:, 2] - box[:, 0]).max()) if n else 0.0
+        polys, owner = shapely.get_parts(geoms, return_index=True)
+        rings, ring_poly = shapely.get_rings(polys, return_index=True)
+        xy, ring_of = shapely.get_coordinates(rings, return_index=True)
+        # an edge joins two consecutive coordinates of one ring (rings are closed in shapely)
+        same = ring_of[1:] == ring_of[:-1]
+        s = np.flatnonzero(same)
+        self.seg = np.ascontiguousarray(np.column_stack([xy[s], xy[s + 1]]))
+        seg_piece = owner[ring_poly[ring_of[s]]]
+        self.estart, self.eend = _ranges(seg_piece, n)
+        # one vertex of each component's shell: the first coordinate of its first ring
+        first_ring = np.searchsorted(ring_poly, np.arange(len(polys)))
+        first_xy = np.searchsorted(ring_of, first_ring)
+        self.comp = np.ascontiguousarray(xy[first_xy].reshape(-1, 2))
+        self.cstart, self.cend = _ranges(owner, n)
+        per_piece = self.eend - self.estart
+        self.max_edges = int(per_piece.max()) if n else 0
+
+
+def _ranges(owner: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """[start, end) of each of ``n`` owners in ``owner`` (sorted, as shapely returns it)."""
+    k = np.arange(n)
+    return (np.searchsorted(owner, k, side="left").astype(np.int64),
+            np.searchsorted(owner, k, side="right").astype(np.int64))
+
+
+def meets_any(pv: np.ndarray, pnext: np.ndarray, pbox: np.ndarray, us: np.ndarray, fp: FlatPieces,
+              ok: np.ndarray) -> None:
+    """Set ``ok[k]`` False where the part (vertices ``pv``, edge i from i to ``pnext[i]``, local
+    box ``pbox``) translated by ``us[k]`` meets a piece of ``fp``; rows already False are skipped."""
+    if len(fp.box):
+        if _KERNELS is None:
+            warm()
+        _KERNELS.meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend, fp.comp, fp.cstart,
+                   fp.cend, ok)

@@ -1,0 +1,155 @@
+"""The compiled first stage of the feasibility test (solver/meets.py) against shapely's ``intersects``.
+
+On integer grids every orientation test is exact in doubles, so the two must agree everywhere,
+touching and collinear overlaps included (the cases a plain-double kernel gets wrong first);
+off the grid they must agree wherever the configuration is not within rounding of touching.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from polyplace_cli.geometry import Shape, Tolerance
+from polyplace_cli.solver.feasibility import AllowedRegion, _part_arrays
+from polyplace_cli.solver import meets
+from polyplace_cli.solver.meets import FlatPieces, meets_any
+from polyplace_cli.solver.types import ObstacleSet
+
+from shapes import frame, integer_polygons, rect, star_polygons
+
+
+@pytest.fixture(autouse=True)
+def compiled():
+    """The AllowedRegion tests below go through the kernel, not through shapely while it compiles."""
+    meets.warm()
+    assert meets.ready()
+
+
+@st.composite
+def grid_regions(draw, cells: int = 6):
+    """Unions of grid rectangles: polygons with holes, several components, collinear edges."""
+    boxes = draw(st.lists(st.tuples(st.integers(0, cells - 1), st.integers(0, cells - 1),
+                                    st.integers(1, 3), st.integers(1, 3)), min_size=1, max_size=6))
+    g = shapely.union_all([shapely.box(x, y, x + w, y + h) for x, y, w, h in boxes])
+    return shapely.normalize(g)
+
+
+def _kernel(part: Shape, angle: float, us: np.ndarray, pieces) -> np.ndarray:
+    pv, pnext, pbox = _part_arrays(part, angle)
+    ok = np.ones(len(us), dtype=bool)
+    meets_any(pv, pnext, pbox, us, FlatPieces(pieces), ok)
+    return ~ok
+
+
+def _oracle(part: Shape, angle: float, us: np.ndarray, pieces) -> np.ndarray:
+    polys = AllowedRegion.placed(part, angle, us)
+    tree = shapely.STRtree(pieces)
+    hit, _ = tree.query(polys, predicate="intersects")
+    out = np.zeros(len(us), dtype=bool)
+    out[hit] = True
+    return out
+
+
+def _grid_shifts(lo: int, hi: int, step: float = 0.5) -> np.ndarray:
+    v = np.arange(lo, hi + step, step)
+    return np.array([(x, y) for x in v for y in v], dtype=float)
+
+
+@settings(max_examples=60, deadline=None)
+@given(grid_regions(), grid_regions(cells=4), integer_polygons())
+def test_grid_pieces_agree_with_shapely_everywhere(region, other, polygon):
+    pieces = [region, other]
+    us = _grid_shifts(-6, 9)
+    for part in (polygon, Shape.from_shapely(shapely.box(0, 0, 2, 1)), frame(6, 2)):
+        assert np.array_equal(_kernel(part, 0.0, us, pieces), _oracle(part, 0.0, us, pieces))
+
+
+@settings(max_examples=40, deadline=None)
+@given(grid_regions())
+def test_a_part_with_a_hole_around_a_piece_does_not_meet_it(region):
+    # the piece lies inside the frame's hole at some shifts: no edge meets, no vertex of the part
+    # is in the piece, and the piece's vertex is inside the part's outer ring but in its hole
+    part = frame(40, 30)
+    us = _grid_shifts(-40, 5, 1.0)
+    assert np.array_equal(_kernel(part, 0.0, us, [region]), _oracle(part, 0.0, us, [region]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(star_polygons(), star_polygons(), st.floats(0, 360), st.integers(0, 2**31 - 1))
+def test_general_position_agrees_with_shapely(a, b, angle, seed):
+    rng = np.random.default_rng(seed)
+    pieces = [shapely.buffer(b.to_shapely(), -0.05), a.translated(4, 1).to_shapely()]
+    pieces = [p for p in pieces if not p.is_empty]
+    us = rng.uniform(-8, 8, (300, 2))
+    assert np.array_equal(_kernel(a, angle, us, pieces), _oracle(a, angle, us, pieces))
+
+
+def test_the_frame_around_a_sheet_is_met_only_outside_it():
+    # the container's forbidden piece is a frame with the sheet as its hole
+    tol = Tolerance(1e-6)
+    region = AllowedRegion(ObstacleSet(rect(0, 0, 10, 5), (), True), tol)
+    part = rect(0, 0, 2, 5)
+    us = np.array([(0, 0), (8, 0), (8.1, 0), (-0.1, 0), (4, 0.1), (3, 0)], dtype=float)
+    # exact fits (height 5 in a height-5 sheet, flush with either end) are inside
+    assert region.contains(part, 0.0, us).tolist() == [True, True, False, False, False, True]
+
+
+def test_many_edges_are_left_to_shapely_with_the_same_answers():
+    # a 2,000-vertex disc against a 2,000-vertex piece: over the kernel's work bound
+    disc = Shape(np.array([(np.cos(t), np.sin(t)) for t in np.linspace(0, 2 * np.pi, 2000, endpoint=False)]))
+    tol = Tolerance(1e-6)
+    placed = disc.translated(5, 5)
+    region = AllowedRegion(ObstacleSet(rect(0, 0, 20, 20), (placed,), True), tol)
+    us = np.array([(5, 5), (7.5, 5), (3.01, 5), (2.99, 5), (5, 8)], dtype=float)
+    assert region.contains(disc, 0.0, us).tolist() == [False, True, False, True, True]
+
+
+def _layout(parts):
+    from polyplace_cli.model import NestOptions, Sheet
+    from polyplace_cli.nesting import nest
+
+    lay = nest([Sheet.parse_spec("strip:12")], parts, NestOptions(evaluations=0))
+    return [(p.part.name, p.angle, p.x, p.y) for s in lay.sheets for p in s.placements]
+
+
+def test_the_kernel_and_shapely_make_the_same_layout(monkeypatch):
+    # the kernel changes how fast the first stage answers, not what: the constructive pass of
+    # stars, combs and frames (holes, part in part) places every part at the same spot either way
+    from polyplace_cli.model import Part
+
+    from shapes import comb, star
+
+    shapes = [star(5, 1.0, 2.5), comb(4, 5.0, 2.0, 1.2), frame(4.0, 2.5), rect(0, 0, 1.5, 0.7)]
+    parts = [Part(f"p{i}", f"p{i}.dxf", s, s.area, quantity=6) for i, s in enumerate(shapes)]
+    with_kernel = _layout(parts)
+    monkeypatch.setattr(meets, "ready", lambda translations=0: False)
+    assert _layout(parts) == with_kernel
+
+
+def test_a_long_constructive_pass_switches_to_the_kernel():
+    # a few parts never import numba (test_nesting_separate); a pass that asks more than WARM_AFTER
+    # translations starts the kernel's thread, and the queries after it is ready go through it
+    import subprocess
+    import sys
+
+    code = """
+import sys, threading
+from polyplace_cli.geometry import Shape
+from polyplace_cli.model import NestOptions, Part, Sheet
+from polyplace_cli.nesting import nest
+from polyplace_cli.solver import meets
+from polyplace_cli import warming
+tri = Shape([(0, 0), (2, 0), (0.7, 1.3)])
+parts = [Part("t", "t.dxf", tri, tri.area, quantity=60)]
+nest([Sheet.parse_spec("strip:10")], parts, NestOptions(evaluations=0))
+for t in threading.enumerate():
+    if t.name == warming.THREAD_NAME:
+        t.join()
+print(meets._asked >= meets.WARM_AFTER, meets.ready(), "numba" in sys.modules)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["True", "True", "True"]
