@@ -152,9 +152,20 @@ class Shape:
         return float(np.sqrt((self.outer**2).sum(axis=1)).max())
 
     def to_shapely(self):
-        import shapely
+        """The shapely Polygon, made once (geometries are immutable; a placed part is asked for
+        it at every placement near it)."""
+        g = self.__dict__.get("_shapely")
+        if g is None:
+            import shapely
 
-        return shapely.Polygon(self.outer, [h for h in self.holes])
+            g = shapely.Polygon(self.outer, [h for h in self.holes])
+            object.__setattr__(self, "_shapely", g)
+        return g
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        state.pop("_shapely", None)  # made again where it is needed, not sent to workers
+        return state
 
     # -- transforms ----------------------------------------------------------
     def transformed(self, matrix: "Matrix") -> "Shape":

@@ -501,7 +501,8 @@ def test_a_strip_of_more_parts_than_the_separator_takes_is_not_squeezed(monkeypa
 def test_a_nest_that_squeezes_nothing_never_imports_numba():
     """Regression (CI): a batch worker of a fresh install spent its first seconds importing numba
     (compiling its own bytecode) for a job on sheets, which never squeezes; a Ctrl-C landing in that
-    import printed a traceback. numba is imported where a strip is first squeezed."""
+    import printed a traceback. numba is imported where a strip is first squeezed, or where the
+    solver's numpy and shapely paths have cost as much as loading its kernels would (compiled.py)."""
     import subprocess
     import sys
 

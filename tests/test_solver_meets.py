@@ -1,4 +1,5 @@
-"""The compiled first stage of the feasibility test (solver/meets.py) against shapely's ``intersects``.
+"""The compiled first stage of the feasibility test (solver/meets.py) against shapely's ``intersects``,
+and the switch to the solver's kernels (solver/compiled.py).
 
 On integer grids every orientation test is exact in doubles, so the two must agree everywhere,
 touching and collinear overlaps included (the cases a plain-double kernel gets wrong first);
@@ -15,7 +16,7 @@ from hypothesis import strategies as st
 
 from polyplace_cli.geometry import Shape, Tolerance
 from polyplace_cli.solver.feasibility import AllowedRegion, _part_arrays
-from polyplace_cli.solver import meets
+from polyplace_cli.solver import compiled
 from polyplace_cli.solver.meets import FlatPieces, meets_any
 from polyplace_cli.solver.types import ObstacleSet
 
@@ -23,10 +24,10 @@ from shapes import frame, integer_polygons, rect, star_polygons
 
 
 @pytest.fixture(autouse=True)
-def compiled():
+def kernels():
     """The AllowedRegion tests below go through the kernel, not through shapely while it compiles."""
-    meets.warm()
-    assert meets.ready()
+    compiled.warm()
+    assert compiled.ready()
 
 
 @st.composite
@@ -116,8 +117,8 @@ def _layout(parts):
     return [(p.part.name, p.angle, p.x, p.y) for s in lay.sheets for p in s.placements]
 
 
-def test_the_kernel_and_shapely_make_the_same_layout(monkeypatch):
-    # the kernel changes how fast the first stage answers, not what: the constructive pass of
+def test_the_kernels_and_their_references_make_the_same_layout(monkeypatch):
+    # the kernels change how fast the solver answers, not what: the constructive pass of
     # stars, combs and frames (holes, part in part) places every part at the same spot either way
     from polyplace_cli.model import Part
 
@@ -126,13 +127,13 @@ def test_the_kernel_and_shapely_make_the_same_layout(monkeypatch):
     shapes = [star(5, 1.0, 2.5), comb(4, 5.0, 2.0, 1.2), frame(4.0, 2.5), rect(0, 0, 1.5, 0.7)]
     parts = [Part(f"p{i}", f"p{i}.dxf", s, s.area, quantity=6) for i, s in enumerate(shapes)]
     with_kernel = _layout(parts)
-    monkeypatch.setattr(meets, "ready", lambda translations=0: False)
+    monkeypatch.setattr(compiled, "ready", lambda seconds=0.0: False)
     assert _layout(parts) == with_kernel
 
 
-def test_a_long_constructive_pass_switches_to_the_kernel():
-    # a few parts never import numba (test_nesting_separate); a pass that asks more than WARM_AFTER
-    # translations starts the kernel's thread, and the queries after it is ready go through it
+def test_a_long_constructive_pass_switches_to_the_kernels():
+    # a few parts never import numba (test_nesting_separate); a pass whose slow way costs WARM_AFTER
+    # starts the kernels' thread, and they are ready when it ends
     import subprocess
     import sys
 
@@ -141,15 +142,15 @@ import sys, threading
 from polyplace_cli.geometry import Shape
 from polyplace_cli.model import NestOptions, Part, Sheet
 from polyplace_cli.nesting import nest
-from polyplace_cli.solver import meets
+from polyplace_cli.solver import compiled
 from polyplace_cli import warming
 tri = Shape([(0, 0), (2, 0), (0.7, 1.3)])
-parts = [Part("t", "t.dxf", tri, tri.area, quantity=60)]
+parts = [Part("t", "t.dxf", tri, tri.area, quantity=150)]
 nest([Sheet.parse_spec("strip:10")], parts, NestOptions(evaluations=0))
 for t in threading.enumerate():
     if t.name == warming.THREAD_NAME:
         t.join()
-print(meets._asked >= meets.WARM_AFTER, meets.ready(), "numba" in sys.modules)
+print(compiled._done >= compiled.WARM_AFTER, compiled.ready(), "numba" in sys.modules)
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["True", "True", "True"]

@@ -37,7 +37,8 @@ import numpy as np
 import shapely
 
 from ..geometry import Shape, Tolerance, rotation_matrix
-from .meets import MAX_PAIR_WORK, FlatPieces, meets_any, ready
+from . import compiled
+from .meets import MAX_PAIR_WORK, FlatPieces, meets_any
 from .types import ObstacleSet
 
 __all__ = ["AllowedRegion", "OVERLAP_ALLOWANCE", "depths"]
@@ -130,10 +131,10 @@ class AllowedRegion:
                                    for i in range(0, len(us), step)])
         ok = np.ones(len(us), dtype=bool)
         pv, pnext, pbox = _part_arrays(part, angle)
-        compiled = ready(len(us))
+        fast = compiled.ready(3e-4 + 1e-5 * len(us))  # shapely's cost, measured
         polys = None
         for _, tree, _, flat in self._levels:
-            if compiled and len(pv) * flat.max_edges <= MAX_PAIR_WORK:
+            if fast and len(pv) * flat.max_edges <= MAX_PAIR_WORK:
                 meets_any(pv, pnext, pbox, us, flat, ok)
             else:  # many edges a pair: shapely's prepared polygons index them
                 if polys is None:

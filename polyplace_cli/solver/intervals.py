@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from . import compiled
 from .contacts import ContactSegments, ObstacleEdges, PartEdges
 
 __all__ = ["Parallelograms", "FreeIntervals", "parallelograms", "free_intervals", "next_in_ring"]
@@ -243,10 +244,44 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
 
     End codes are ``4 * row + q`` with ``row`` into the examined pairs
     (``pair_contact``/``pair_parallelogram``) and ``q`` the active side, or
-    ``-1`` at the contact segment's own end.
+    ``-1`` at the contact segment's own end. Answered by the compiled kernel
+    once it is ready (compiled.py), bit for bit the same as by numpy.
     """
     if ci is None:
         ci, pi = candidate_pairs(C, Q)
+    if compiled.ready(4e-4 + 1e-6 * len(ci)):  # numpy's cost, measured
+        return _free_intervals_compiled(C, Q, tol, ci, pi)
+    return _free_intervals_numpy(C, Q, tol, ci, pi)
+
+
+def _free_intervals_compiled(C: ContactSegments, Q: Parallelograms, tol: float, ci, pi) -> FreeIntervals:
+    contact, x0, x1, e0, e1, pc, pp, al0, al2, *beta = compiled.kernels().free_intervals(
+        np.ascontiguousarray(C.a, dtype=float), np.ascontiguousarray(C.b, dtype=float),
+        np.ascontiguousarray(Q.a, dtype=float), np.ascontiguousarray(Q.b, dtype=float),
+        np.ascontiguousarray(ci, dtype=np.int64), np.ascontiguousarray(pi, dtype=np.int64), float(tol))
+    return FreeIntervals(contact, x0, x1, e0, e1, pc, pp, al0, al2, tuple(beta))
+
+
+def self_test() -> bool:
+    """Does the compiled kernel answer a small case (an L among squares) as numpy does, bit for bit?"""
+    from ..geometry import Shape
+    from .contacts import contact_segments, obstacle_edges, part_edges
+    from .types import ObstacleSet
+
+    tol = 1e-6
+    part = Shape(np.array([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], dtype=float))
+    obstacles = ObstacleSet(Shape.rectangle(0, 0, 6, 4), (Shape.rectangle(2, 0, 3, 1.5),
+                                                          Shape.rectangle(3.5, 1, 4.5, 3)), True)
+    P, E = part_edges(part, 0.3, tol), obstacle_edges(obstacles, tol)
+    C, Q = contact_segments(P, E), parallelograms(P, E, tol)
+    ci, pi = candidate_pairs(C, Q)
+    a, b = _free_intervals_numpy(C, Q, tol, ci, pi), _free_intervals_compiled(C, Q, tol, ci, pi)
+    same = [np.array_equal(getattr(a, f), getattr(b, f)) for f in
+            ("contact", "x0", "x1", "end0", "end1", "pair_contact", "pair_parallelogram", "pair_alpha", "pair_beta")]
+    return a.count > 0 and all(same)
+
+
+def _free_intervals_numpy(C: ContactSegments, Q: Parallelograms, tol: float, ci, pi) -> FreeIntervals:
     n0x, n0y, n2x, n2y, b0, b1, b2, b3 = _sides(Q)
     cax, cay = C.a[:, 0], C.a[:, 1]
     cdx, cdy = C.b[:, 0] - cax, C.b[:, 1] - cay

@@ -21,56 +21,24 @@ through shapely) where it is used, and every placement through the checker.
 
 from __future__ import annotations
 
-import threading
-
 import numpy as np
 import shapely
 
-from .. import warming
+from . import compiled
 
-__all__ = ["FlatPieces", "meets_any", "ready", "warm", "MAX_PAIR_WORK", "WARM_AFTER"]
+__all__ = ["FlatPieces", "meets_any", "MAX_PAIR_WORK"]
 
 #: part edges x piece edges above which a level is left to shapely (whose trees index edges)
 MAX_PAIR_WORK = 1 << 16
 
 
-#: translations asked through shapely before the kernel is worth numba's import (0.2 s) and its
-#: compilation or loading from the cache (0.2 s, seconds on a fresh install): a nest of a few
-#: parts never imports numba (a batch of small jobs would pay it in every worker)
-WARM_AFTER = 2000
-
-_READY = threading.Event()
-_STARTED = threading.Lock()
-_KERNELS = None  # the module _meets_kernel, once imported
-_asked = 0
-
-
-def ready(translations: int = 0) -> bool:
-    """Is the kernel compiled? Once ``WARM_AFTER`` translations have been asked, the next call
-    starts importing numba and compiling the kernel, or loading it from numba's cache, in a
-    thread (warming.py); until that is done the callers ask shapely, as fast as before."""
-    global _asked
-    if _READY.is_set():
-        return True
-    _asked += translations
-    if _asked >= WARM_AFTER and _STARTED.acquire(blocking=False):  # held for good: one thread ever
-        warming.start(warm)
-    return False
-
-
-def warm() -> None:
-    """Import and compile (or load) the kernel now, in this thread."""
-    global _KERNELS
-    from . import _meets_kernel
-
-    _KERNELS = _meets_kernel
+def self_test() -> bool:
+    """Does the compiled kernel tell a square meeting a square from one apart?"""
     square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
-    ok = np.ones(2, dtype=bool)
+    ok = np.ones(3, dtype=bool)
     meets_any(square, np.array([1, 2, 3, 0], dtype=np.int64), np.array([0.0, 0.0, 1.0, 1.0]),
-              np.array([(0.5, 0.5), (3.0, 3.0)]), FlatPieces([shapely.box(0.0, 0.0, 1.0, 1.0)]), ok)
-    if ok.tolist() != [False, True]:  # pragma: no cover - a broken build: stay on shapely
-        return
-    _READY.set()
+              np.array([(0.5, 0.5), (3.0, 3.0), (1.0, 0.0)]), FlatPieces([shapely.box(0.0, 0.0, 1.0, 1.0)]), ok)
+    return ok.tolist() == [False, True, False]
 
 
 class FlatPieces:
@@ -114,7 +82,5 @@ def meets_any(pv: np.ndarray, pnext: np.ndarray, pbox: np.ndarray, us: np.ndarra
     """Set ``ok[k]`` False where the part (vertices ``pv``, edge i from i to ``pnext[i]``, local
     box ``pbox``) translated by ``us[k]`` meets a piece of ``fp``; rows already False are skipped."""
     if len(fp.box):
-        if _KERNELS is None:
-            warm()
-        _KERNELS.meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend, fp.comp, fp.cstart,
+        compiled.kernels().meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend, fp.comp, fp.cstart,
                    fp.cend, ok)

@@ -1,0 +1,208 @@
+"""The compiled loop of intervals.free_intervals: the same operations on the same doubles, in order.
+
+The numpy version is a dozen passes over every (contact, parallelogram) pair
+and costs its sixty array calls even for a hundred pairs (0.4-0.7 ms a call,
+a fifth of the constructive pass). This is one pass per stage. Every value is
+computed by the same IEEE operations in the same order (no fast-math), the
+sort is the same stable one, and the output is in the same order, so the two
+agree bit for bit (tests/test_solver_intervals_kernel.py holds them to it):
+which of them answers never changes a layout.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _strip(al, be_lo, be_hi):
+    """intervals._strip for one row: (λ, μ, neg, never)."""
+    if al == 0:
+        return -np.inf, np.inf, False, (be_lo <= 0) or (be_hi <= 0)
+    r_lo = be_lo / al
+    r_hi = -(be_hi / al)
+    neg = al < 0
+    lam = min(r_lo, r_hi)
+    mu = max(r_lo, r_hi)
+    return lam, mu, neg, (r_lo > r_hi) == neg
+
+
+@numba.njit(cache=True, nogil=True)
+def free_intervals(A, B, Qa, Qb, ci, pi, tol):
+    """intervals.free_intervals on contacts ``A + ξ (B - A)`` and parallelograms (Qa, Qb) = (Q.a, Q.b),
+    the pairs given: (contact, x0, x1, end0, end1, then per examined row: contact, parallelogram,
+    α of sides 0 and 2, the four exact β)."""
+    n_c = len(A)
+    m = len(ci)
+    # stage 1: the strip of the sides parallel to the obstacle edge; rows that miss it are dropped
+    rows = np.empty(m, np.int64)
+    r_al0 = np.empty(m)
+    r_be0 = np.empty(m)
+    r_be1 = np.empty(m)
+    r_lam01 = np.empty(m)
+    r_mu01 = np.empty(m)
+    r_neg01 = np.empty(m, np.bool_)
+    r = 0
+    for i in range(m):
+        c, p = ci[i], pi[i]
+        dx = B[c, 0] - A[c, 0]
+        dy = B[c, 1] - A[c, 1]
+        al = Qa[p, 0, 0] * dx + Qa[p, 0, 1] * dy
+        aa = Qa[p, 0, 0] * A[c, 0] + Qa[p, 0, 1] * A[c, 1]
+        be_lo = Qb[p, 0] - aa
+        be_hi = Qb[p, 1] + aa
+        lam, mu, neg, never = _strip(al, be_lo, be_hi)
+        if max(lam, 0.0) < min(mu, 1.0) and not never:
+            rows[r] = i
+            r_al0[r], r_be0[r], r_be1[r] = al, be_lo, be_hi
+            r_lam01[r], r_mu01[r], r_neg01[r] = lam, mu, neg
+            r += 1
+    # stage 2: the other strip, the interval of the pair, whether it blocks
+    p_ci = np.empty(r, np.int64)
+    p_pi = np.empty(r, np.int64)
+    al2s = np.empty(r)
+    be2s = np.empty(r)
+    be3s = np.empty(r)
+    lam = np.empty(r)
+    mu = np.empty(r)
+    q_lam = np.empty(r, np.int64)
+    q_mu = np.empty(r, np.int64)
+    blocked = np.zeros(r, np.bool_)
+    covered = np.zeros(n_c, np.bool_)
+    for k in range(r):
+        i = rows[k]
+        c, p = ci[i], pi[i]
+        p_ci[k], p_pi[k] = c, p
+        dx = B[c, 0] - A[c, 0]
+        dy = B[c, 1] - A[c, 1]
+        al = Qa[p, 2, 0] * dx + Qa[p, 2, 1] * dy
+        aa = Qa[p, 2, 0] * A[c, 0] + Qa[p, 2, 1] * A[c, 1]
+        be_lo = Qb[p, 2] - aa
+        be_hi = Qb[p, 3] + aa
+        al2s[k], be2s[k], be3s[k] = al, be_lo, be_hi
+        lam23, mu23, neg23, never = _strip(al, be_lo, be_hi)
+        lk = max(r_lam01[k], lam23)
+        mk = min(r_mu01[k], mu23)
+        lam[k], mu[k] = lk, mk
+        q_lam[k] = (3 - neg23) if lam23 > r_lam01[k] else (1 - r_neg01[k])
+        q_mu[k] = (2 + neg23) if mu23 < r_mu01[k] else np.int64(r_neg01[k])
+        if max(lk, 0.0) < min(mk, 1.0) and not never:
+            blocked[k] = True
+            if lk < 0 and mk > 1:
+                covered[c] = True
+    # the blocking rows of contacts not covered whole, sorted by (contact, λ), stably
+    nb = 0
+    for k in range(r):
+        if blocked[k] and not covered[p_ci[k]]:
+            nb += 1
+    bsel = np.empty(nb, np.int64)
+    j = 0
+    for k in range(r):
+        if blocked[k] and not covered[p_ci[k]]:
+            bsel[j] = k
+            j += 1
+    o1 = np.argsort(lam[bsel], kind="mergesort")
+    b1sel = bsel[o1]
+    o2 = np.argsort(p_ci[b1sel], kind="mergesort")
+    order = b1sel[o2]
+    c_b = p_ci[order]
+    lam_b = lam[order]
+    mu_b = np.minimum(mu[order], 1.5)
+    end_lam = np.empty(nb, np.int64)
+    end_mu = np.empty(nb, np.int64)
+    for t in range(nb):
+        k = order[t]
+        end_lam[t] = 4 * k + q_lam[k] if lam[k] > 0 else -1
+        end_mu[t] = 4 * k + q_mu[k] if mu[k] < 1 else -1
+    # the sweep: a running maximum of 4 c + μ, the interval holding it, the gaps
+    n_out = 0
+    out_c = np.empty(2 * nb + n_c, np.int64)
+    out_x0 = np.empty(2 * nb + n_c)
+    out_x1 = np.empty(2 * nb + n_c)
+    out_e0 = np.empty(2 * nb + n_c, np.int64)
+    out_e1 = np.empty(2 * nb + n_c, np.int64)
+    run = np.empty(nb)
+    holder = np.empty(nb, np.int64)
+    best = -np.inf
+    hold = 0
+    for t in range(nb):
+        key = 4.0 * c_b[t] + mu_b[t]
+        if t == 0 or key >= best:
+            best = key
+            hold = t
+        run[t] = best
+        holder[t] = hold
+    for t in range(nb):
+        first = t == 0 or c_b[t] != c_b[t - 1]
+        if first:
+            prev_run = 0.0
+            prev_hold = -1
+        else:
+            prev_run = run[t - 1] - 4.0 * c_b[t]
+            prev_hold = holder[t - 1]
+        if lam_b[t] >= prev_run:
+            out_c[n_out] = c_b[t]
+            out_x0[n_out] = prev_run
+            out_x1[n_out] = lam_b[t]
+            out_e0[n_out] = end_mu[prev_hold] if prev_hold >= 0 else -1
+            out_e1[n_out] = end_lam[t]
+            n_out += 1
+    for t in range(nb):
+        last = t == nb - 1 or c_b[t + 1] != c_b[t]
+        if last:
+            last_run = run[t] - 4.0 * c_b[t]
+            if last_run <= 1.0:
+                out_c[n_out] = c_b[t]
+                out_x0[n_out] = last_run
+                out_x1[n_out] = 1.0
+                out_e0[n_out] = end_mu[holder[t]]
+                out_e1[n_out] = -1
+                n_out += 1
+    touched = covered.copy()
+    for t in range(nb):
+        touched[c_b[t]] = True
+    for c in range(n_c):
+        if not touched[c]:
+            out_c[n_out] = c
+            out_x0[n_out] = 0.0
+            out_x1[n_out] = 1.0
+            out_e0[n_out] = -1
+            out_e1[n_out] = -1
+            n_out += 1
+    # the exact sides (b carried -tol), the ends moved onto them, crossed ends met in the middle
+    be0s = np.empty(r)
+    be1s = np.empty(r)
+    for k in range(r):
+        be0s[k] = r_be0[k] + tol
+        be1s[k] = r_be1[k] + tol
+        be2s[k] = be2s[k] + tol
+        be3s[k] = be3s[k] + tol
+    x0 = out_x0[:n_out].copy()
+    x1 = out_x1[:n_out].copy()
+    e0 = out_e0[:n_out].copy()
+    e1 = out_e1[:n_out].copy()
+    for t in range(n_out):
+        if e0[t] >= 0:
+            x0[t] = min(max(_side_ratio(e0[t], r_al0, al2s, be0s, be1s, be2s, be3s), 0.0), 1.0)
+        if e1[t] >= 0:
+            x1[t] = min(max(_side_ratio(e1[t], r_al0, al2s, be0s, be1s, be2s, be3s), 0.0), 1.0)
+        if x0[t] > x1[t]:
+            mid = 0.5 * (x0[t] + x1[t])
+            x0[t] = mid
+            x1[t] = mid
+    return (out_c[:n_out].copy(), x0, x1, e0, e1, p_ci, p_pi, r_al0[:r].copy(), al2s, be0s, be1s, be2s,
+            be3s)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _side_ratio(code, al0, al2, be0, be1, be2, be3):
+    row = code // 4
+    q = code % 4
+    if q == 0:
+        return be0[row] / al0[row]
+    if q == 1:
+        return be1[row] / -al0[row]
+    if q == 2:
+        return be2[row] / al2[row]
+    return be3[row] / -al2[row]

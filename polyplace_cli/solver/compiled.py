@@ -1,0 +1,74 @@
+"""The solver's compiled kernels (numba): used once ready, imported and compiled in a thread.
+
+Two loops of the solver are compiled: the first stage of the feasibility test
+(meets.py) and the free intervals of contacts (intervals.py). Each has its
+numpy or shapely version beside it, which answers until the kernels are
+ready and stays the reference the tests hold them to.
+
+numba's import alone is 0.2 s, and loading the kernels from its cache another
+0.2 s (compiling them on a fresh install, seconds): a nest of a few parts
+would pay more than it saves, and a batch of small jobs would pay it in every
+worker. So the kernels are started only once the slow way has cost about as
+much (``WARM_AFTER`` seconds, as its callers estimate them from what they
+were asked), and in a thread (warming.py), so that a fresh install's
+compilation never runs inside a timed call. Before they are marked ready
+they are run on small cases and compared with the reference; a kernel that
+disagrees is never used.
+"""
+
+from __future__ import annotations
+
+import threading
+
+from .. import warming
+
+__all__ = ["ready", "warm", "kernels", "WARM_AFTER"]
+
+#: seconds of work done the slow way before the kernels are started
+WARM_AFTER = 0.2
+
+_READY = threading.Event()
+_STARTED = threading.Lock()
+_done = 0.0  # estimated seconds of work done the slow way so far
+
+
+class _Kernels:
+    def __init__(self):
+        from . import _intervals_kernel, _meets_kernel
+
+        self.meets_any = _meets_kernel.meets_any
+        self.free_intervals = _intervals_kernel.free_intervals
+
+
+_KERNELS: _Kernels | None = None
+
+
+def ready(seconds: float = 0.0) -> bool:
+    """Are the kernels ready? When not, the caller is about to spend about ``seconds`` the slow
+    way; once those reach ``WARM_AFTER`` the kernels are started in a thread."""
+    global _done
+    if _READY.is_set():
+        return True
+    _done += seconds
+    if _done >= WARM_AFTER and _STARTED.acquire(blocking=False):  # held for good: one thread ever
+        warming.start(warm)
+    return False
+
+
+def kernels() -> _Kernels:
+    """The kernels, imported (and compiled) in this thread if they are not yet."""
+    global _KERNELS
+    if _KERNELS is None:
+        _KERNELS = _Kernels()
+    return _KERNELS
+
+
+def warm() -> None:
+    """Import and compile (or load) the kernels now, in this thread, check them against their
+    references on small cases, and mark them ready if they agree."""
+    from .intervals import self_test as intervals_ok
+    from .meets import self_test as meets_ok
+
+    kernels()
+    if meets_ok() and intervals_ok():
+        _READY.set()

@@ -1,0 +1,76 @@
+"""The compiled free intervals (solver/_intervals_kernel.py) against the numpy version, bit for bit.
+
+Which of the two answers depends on when the kernels' thread is done, so any difference could
+make the same run give two layouts: they must agree exactly, ends and labels, on shapes in
+general position and on integer ones full of ties (exact fits, collinear edges, equal λ).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from polyplace_cli.geometry import Shape
+from polyplace_cli.solver import compiled, intervals
+from polyplace_cli.solver.contacts import contact_segments, obstacle_edges, part_edges
+from polyplace_cli.solver.types import ObstacleSet
+
+from shapes import comb, frame, integer_polygons, rect, star_polygons
+
+FIELDS = ("contact", "x0", "x1", "end0", "end1", "pair_contact", "pair_parallelogram", "pair_alpha", "pair_beta")
+
+
+@pytest.fixture(autouse=True, scope="module")
+def kernels():
+    compiled.warm()
+    assert compiled.ready()
+
+
+def _both(part: Shape, angle: float, container: Shape, placed, tol: float = 1e-6):
+    P = part_edges(part, angle, tol)
+    E = obstacle_edges(ObstacleSet(container, tuple(placed), True), tol)
+    C, Q = contact_segments(P, E), intervals.parallelograms(P, E, tol)
+    ci, pi = intervals.candidate_pairs(C, Q)
+    return (intervals._free_intervals_numpy(C, Q, tol, ci, pi),
+            intervals._free_intervals_compiled(C, Q, tol, ci, pi))
+
+
+def _assert_same(a, b):
+    for f in FIELDS:
+        x, y = getattr(a, f), getattr(b, f)
+        assert x.dtype.kind == y.dtype.kind, f
+        assert np.array_equal(x, y), f
+
+
+@settings(max_examples=60, deadline=None)
+@given(star_polygons(), star_polygons(), star_polygons(), st.floats(0, 6.3), st.floats(-3, 3), st.floats(-3, 3))
+def test_general_position(part, a, b, angle, dx, dy):
+    a, b = a.translated(8 + dx, 8 + dy), b.translated(14, 9)
+    _assert_same(*_both(part, angle, rect(0, 0, 24, 18), [a, b]))
+
+
+@settings(max_examples=60, deadline=None)
+@given(integer_polygons(), integer_polygons(), st.integers(-3, 3), st.integers(-3, 3),
+       st.sampled_from([0.0, np.pi / 2, np.pi]))
+def test_integer_shapes_full_of_ties(part, ob, dx, dy, angle):
+    placed = [ob.translated(8 + dx, 8 + dy), ob.translated(8, 8 + 12), rect(0, 0, 4, 4), rect(4, 0, 8, 3)]
+    _assert_same(*_both(part, angle, rect(0, 0, 30, 30), placed))
+
+
+def test_exact_fits_holes_and_combs():
+    # a pocket exactly the part's width, a part inside a frame's hole, interlocking combs
+    cases = [
+        (rect(0, 0, 2, 1), [rect(0, 0, 3, 2), rect(5, 0, 8, 2)], rect(0, 0, 8, 4)),
+        (rect(0, 0, 1, 1), [frame(5, 3).translated(1, 1)], rect(0, 0, 8, 8)),
+        (comb(4, 7.0, 2.0, 1.0), [comb(4, 7.0, 2.0, 1.0).translated(0.5, 1.0)], rect(0, 0, 10, 6)),
+    ]
+    for part, placed, container in cases:
+        a, b = _both(part, 0.0, container, placed)
+        assert a.count > 0
+        _assert_same(a, b)
+
+
+def test_the_self_test_runs_the_kernel():
+    assert intervals.self_test()
