@@ -167,6 +167,12 @@ def main(argv=None) -> int:
     if not INSTANCES.exists():
         print(f"needs {INSTANCES}", file=sys.stderr)
         return 2
+    # the solver's kernels loaded (numba's import, its cache) before anything is timed, as the
+    # imports are and as nfp_blf's own figure excludes its imports: a nest starts them itself only
+    # once it has spent as long without them (solver/compiled.py)
+    from polyplace_cli.solver import compiled
+
+    compiled.warm()
     if a.profile:
         return profile(a.profile, a.time_limit[0] if a.time_limit else 10.0)
 
