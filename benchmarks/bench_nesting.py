@@ -15,7 +15,7 @@ Peers run in their own virtual environment (``POLYPLACE_PEER_PYTHON``, default
 ``../peer-venv/bin/python`` next to the checkout) through subprocess: no code of
 theirs is imported here. A peer that is not installed is reported as such.
 
-    python benchmarks/bench_nesting.py                       # constructive, all instances
+    python benchmarks/bench_nesting.py                       # constructive (best of --repeat 3), all instances
     python benchmarks/bench_nesting.py --time-limit 30 60 --write
     python benchmarks/bench_nesting.py --profile shirts      # where the time goes
     python benchmarks/bench_nesting.py baldacci1 baldacci2 --rotations 8 --time-limit 30
@@ -121,12 +121,18 @@ def peer(args: list[str], timeout: float) -> tuple[str | None, str]:
     return r.stdout, ""
 
 
-def nfp_blf(path: Path) -> dict:
-    out, why = peer([str(ANCHORS / "nfp_blf.py"), str(path), "--mode", "cached"], 600)
-    if out is None:
-        return {"error": why}
-    d = json.loads(out.strip().splitlines()[-1])
-    return {"density": d["density"], "seconds": d["wall_s"], "ok": d["verify"]["ok"], "L": d["L"]}
+def nfp_blf(path: Path, repeat: int = 1) -> dict:
+    """nfp_blf's cached pass, its own figure of its wall time (imports excluded), the least of ``repeat``."""
+    best = None
+    for _ in range(repeat):
+        out, why = peer([str(ANCHORS / "nfp_blf.py"), str(path), "--mode", "cached"], 600)
+        if out is None:
+            return {"error": why}
+        d = json.loads(out.strip().splitlines()[-1])
+        got = {"density": d["density"], "seconds": d["wall_s"], "ok": d["verify"]["ok"], "L": d["L"]}
+        if best is None or got["seconds"] < best["seconds"]:
+            best = got
+    return best
 
 
 def sparrow(path: Path, seconds: float, seed: int = 0) -> dict:
@@ -149,6 +155,8 @@ def main(argv=None) -> int:
     ap.add_argument("instances", nargs="*", help="instance names (default: all)")
     ap.add_argument("--time-limit", type=float, nargs="*", default=[], help="search budgets in seconds")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="constructive passes (polyplace's and nfp_blf's) timed this many times, the least kept")
     ap.add_argument("--no-peers", action="store_true")
     ap.add_argument("--no-check", action="store_true")
     ap.add_argument("--write", action="store_true", help="replace the ## Nesting section of BENCHMARKS.md")
@@ -182,13 +190,14 @@ def main(argv=None) -> int:
         name = path.stem if path.parent == INSTANCES else f"bins/{path.stem}"
         strip = path.parent == INSTANCES
         try:
-            lay, secs = run_ours(path)
+            runs = [run_ours(path) for _ in range(a.repeat)]
+            lay, secs = runs[0][0], min(t for _, t in runs)
         except Exception as err:  # noqa: BLE001 - an instance the readers reject is reported, not fatal
             print(f"{name:12s} not run: {type(err).__name__}: {err}", flush=True)
             rows.append((name, None, 0.0, f"not run: {err}", {"error": "–"}))
             continue
         ok = "–" if a.no_check else check(lay)
-        ref = nfp_blf(path) if strip and not a.no_peers else {"error": "strip packer only" if not strip else "not run"}
+        ref = nfp_blf(path, a.repeat) if strip and not a.no_peers else {"error": "strip packer only" if not strip else "not run"}
         rows.append((name, lay, secs, ok, ref))
         print(f"{name:12s} constructive {pct(density(lay))} {describe(lay)} {secs:.2f} s check={ok} | "
               f"nfp_blf {pct(ref.get('density'))} {ref.get('seconds', 0):.2f} s {ref.get('error', '')}", flush=True)
@@ -214,7 +223,7 @@ def write_section(rows, search_rows, a) -> None:
              "    python benchmarks/bench_nesting.py " + " ".join(a.instances)
              + (" --time-limit " + " ".join(f"{t:g}" for t in a.time_limit) if a.time_limit else "") + " --write",
              "",
-             "### Constructive pass (decreasing area, bottom-left, no search)", "",
+             f"### Constructive pass (decreasing area, bottom-left, no search; time: the least of {a.repeat} runs)", "",
              "| instance | polyplace density | result | time | check | nfp_blf density | nfp_blf time | density ratio | time ratio |",
              "|---|---|---|---|---|---|---|---|---|"]
     for name, lay, secs, ok, ref in rows:
