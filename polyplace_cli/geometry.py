@@ -165,6 +165,7 @@ class Shape:
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
         state.pop("_shapely", None)  # made again where it is needed, not sent to workers
+        state.pop("_moved_from", None)  # for this process's caches only
         return state
 
     # -- transforms ----------------------------------------------------------
@@ -177,7 +178,16 @@ class Shape:
 
     def translated(self, x: float, y: float) -> "Shape":
         d = np.array([x, y], dtype=float)
-        return Shape(self.outer + d, tuple(h + d for h in self.holes))
+        out = Shape(self.outer + d, tuple(h + d for h in self.holes))
+        if "_moved_from" not in self.__dict__:
+            # its vertices are exactly self's + d: caches of self's geometry serve it, moved
+            object.__setattr__(out, "_moved_from", (self, d))
+        return out
+
+    def moved_from(self) -> "tuple[Shape, np.ndarray] | None":
+        """``(base, d)`` when this shape was made as ``base.translated(*d)`` (its vertices are
+        ``base``'s plus ``d``, bit for bit), else None."""
+        return self.__dict__.get("_moved_from")
 
     def without_holes(self) -> "Shape":
         return Shape(self.outer)

@@ -145,7 +145,7 @@ def test_a_small_state_cache_gives_the_same_answers_and_stays_in_its_bound(monke
             gc.collect()
             held = {id(o): o for st in inc._states.values() for o in st.obstacles}
             assert inc.cached_bytes() == (sum(st.nbytes for st in inc._states.values())
-                                          + sum(o.nbytes for o in held.values()))
+                                          + sum(o.nbytes for o in held.values()) + inc._pair_bytes)
         placed.append(s.placed(best[0], best[1].x, best[1].y))
     assert answers == ref
     assert inc.stats["evicted"] > 0
@@ -348,3 +348,63 @@ def test_a_nearly_flat_bottom_does_not_put_the_part_through_the_sheets_corner():
         depth = 0.0 if outside.is_empty else 2 * outside.area / outside.length
         assert depth <= tol.position, (v.x, v.y, depth)
         assert v.y == pytest.approx(0.0, abs=2 * tol.position) and v.x == pytest.approx(0.0, abs=2 * tol.position)
+
+
+def _unmoved(shape: Shape) -> Shape:
+    """The same vertices, made without a base (so the solver builds its obstacle from nothing)."""
+    base, d = shape.moved_from()
+    return Shape(base.outer + d, tuple(h + d for h in base.holes))
+
+
+@pytest.mark.parametrize("angle", [0.0, 0.7, math.pi])
+def test_a_moved_copy_is_its_bases_obstacle_moved(angle):
+    # the pair geometry (edges, parallelograms, contacts) made once per (part, base) and moved for
+    # each copy is the geometry made from the copy's own vertices, up to rounding
+    tol = Tolerance.for_bounds((0, 0, 40, 40))
+    part = star(5, 0.6, 1.4)
+    for base in (frame(4, 2), comb(3, 3, 2, 1), star(6, 0.8, 2.0)):
+        for d in ((7.25, 3.5), (31.1, 17.9)):
+            inc = IncrementalSolver(tol)
+            P = inc._part(part, part, angle)
+            moved = base.translated(*d)
+            ob, C = inc._placed_obstacle(P, moved, 3, 100)
+            ob2, C2 = inc._placed_obstacle(P, _unmoved(moved), 3, 100)
+            assert len(inc._pairs) == 1  # the second was made from nothing
+            for f in ("start", "end", "prev", "ring", "index", "start_index", "end_index"):
+                assert np.array_equal(getattr(ob.edges, f), getattr(ob2.edges, f)), f
+            q, q2 = ob.para, ob2.para
+            assert np.array_equal(q.j, q2.j) and np.array_equal(q.k, q2.k) and q.count > 0
+            assert np.allclose(q.a, q2.a, rtol=0, atol=1e-12)
+            for f in ("b", "lo", "hi"):
+                assert np.allclose(getattr(q, f), getattr(q2, f), rtol=0, atol=1e-12), f
+            for f in ("kind", "pj", "ek"):
+                assert np.array_equal(getattr(C, f), getattr(C2, f)), f
+            assert np.allclose(C.a, C2.a, rtol=0, atol=1e-12) and np.allclose(C.b, C2.b, rtol=0, atol=1e-12)
+            assert np.array_equal(ob.lo, ob2.lo) and np.array_equal(ob.hi, ob2.hi)
+
+
+def test_copies_placed_moved_get_the_same_answers_as_copies_made_anew():
+    # a constructive run whose placed parts are their bases moved (as the nesting places them)
+    # answers as one whose placed parts are new shapes with the same vertices
+    parts = [frame(4, 2), rect(0, 0, 2, 2), star(5, 0.6, 1.4), comb(3, 3, 2, 1), l_shape(3, 1)] * 3
+    container = rect(0, 0, 16, 9)
+    tol = Tolerance.for_bounds(container.bounds)
+    runs = []
+    for fresh in (False, True):
+        inc = IncrementalSolver(tol)
+        placed: list[Shape] = []
+        answers = []
+        for s in parts:
+            v = inc.bottom_left(s, s, 0.0, container, tuple(placed))
+            answers.append(None if v is None else (v.x, v.y))
+            if v is not None:
+                moved = s.translated(v.x, v.y)
+                placed.append(_unmoved(moved) if fresh else moved)
+        runs.append((answers, len(inc._pairs)))
+    (moved_answers, pairs), (fresh_answers, none) = runs
+    assert pairs > 0 and none == 0
+    assert len(moved_answers) == len(fresh_answers)
+    for a, b in zip(moved_answers, fresh_answers):
+        assert (a is None) == (b is None)
+        if a is not None:
+            assert abs(a[0] - b[0]) <= 1e-9 and abs(a[1] - b[1]) <= 1e-9

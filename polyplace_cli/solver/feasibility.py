@@ -16,9 +16,10 @@ one valid polygon at a time is robust, and an STRtree query tests many
 placements at once.
 
 A test has two stages. The eroded pieces reject fast what reaches deeper
-than the allowance (in a compiled kernel, meets.py, once it is compiled; in
-shapely's trees before, and for parts and pieces of thousands of edges). What passes and comes within the allowance of a piece is
-then measured against the piece itself by the checker's rule (ALGORITHM.md
+than the allowance (in a compiled kernel, meets.py, once it is ready; in
+shapely's trees before, and for parts and pieces of thousands of edges).
+What passes and comes within the allowance of a piece is then measured
+against the piece itself by the checker's rule (ALGORITHM.md
 §7, checking/kernel.py): the overlap, or the part beyond the sheet, is
 touching only when no piece of it is thicker (2 area / perimeter) than the
 tolerance. Without it, a part whose bottom edge rises 5e-6 over 60 mm was

@@ -35,8 +35,9 @@ from ..geometry import Shape, Tolerance
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, part_edges
 from .feasibility import AllowedRegion
 from .fixed import WINDOW_SLACK
-from .intervals import Parallelograms, candidate_pairs, free_intervals, next_in_ring
-from .obstacle_pairs import DenseObstacle, concat_parallelograms, contacts_in_blocks, make_obstacle, make_obstacles
+from .intervals import Parallelograms, candidate_pairs, free_intervals, next_in_ring, parallelograms
+from .obstacle_pairs import (LARGE_PAIRS, DenseObstacle, concat_parallelograms, contacts_in_blocks, make_obstacle,
+                             make_obstacles)
 from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 
 __all__ = ["IncrementalSolver"]
@@ -51,6 +52,10 @@ RECENT = 256
 
 #: a state this many placed parts behind is rebuilt in one pass rather than extended step by step
 REBUILD_LAG = 24
+
+#: the share of ``max_bytes`` the pairs' geometry kept for moving may take (_pair), least
+#: recently used first out
+PAIR_SHARE = 0.25
 
 
 #: per shape (by identity, while it lives): its obstacle edges, rings numbered from 0
@@ -146,6 +151,9 @@ class IncrementalSolver:
         # the latest state per (part, angle, container), while the cache holds it
         self._latest = weakref.WeakValueDictionary()
         self._parts: dict = {}
+        # (part at an angle, base shape) -> the pair's edges, parallelograms, contacts (_pair)
+        self._pairs: OrderedDict = OrderedDict()
+        self._pair_bytes = 0
         self._allowed: dict = {}  # container -> the last feasibility test made on it
         self._eroded_owner = weakref.WeakValueDictionary()
         self.stats = {"queries": 0, "extended": 0, "started": 0, "feasibility_tests": 0, "swept": 0, "evicted": 0}
@@ -169,6 +177,52 @@ class IncrementalSolver:
         b = np.asarray(shape.bounds)
         plo, phi = P.start.min(axis=0), P.start.max(axis=0)
         return self._counted(make_obstacle(P, E, self.tol.position, b[:2] - phi, b[2:] - plo, goff))
+
+    def _placed_obstacle(self, P: PartEdges, shape: Shape, ring0: int, goff: int):
+        """A placed part as an obstacle, and its contacts with the part (edges numbered globally).
+
+        A placed part made as a base shape moved (``Shape.moved_from``) is its base's obstacle
+        moved: the edges, parallelograms and contact segments of a pair of shapes are the same
+        up to the translation, so they are made once per pair (the part at its angle, the base)
+        and moved for every copy placed, as nfp_blf's no-fit polygons are cached per pair.
+        """
+        moved = shape.moved_from()
+        local = None if moved is None else self._pair(P, moved[0])
+        if local is None:
+            ob = self._obstacle(P, shape, True, ring0, goff)
+            C = contacts_in_blocks(P, ob.edges)
+            return ob, ContactSegments(C.a, C.b, C.kind, C.pj, C.ek + goff)
+        E0, Q0, C0 = local
+        d = moved[1]
+        b = np.asarray(shape.bounds)
+        plo, phi = P.start.min(axis=0), P.start.max(axis=0)
+        E = ObstacleEdges(E0.start + d, E0.end + d, E0.prev + d, E0.ring + ring0, E0.index, E0.start_index,
+                          E0.end_index)
+        # a·u < β against the base is a·(u - d) < β moved: β + a·d
+        Q = Parallelograms(Q0.j, Q0.k + goff, Q0.a, Q0.b + Q0.a @ d, Q0.lo + d, Q0.hi + d)
+        ob = self._counted(DenseObstacle(E, Q, b[:2] - phi, b[2:] - plo, goff))
+        return ob, ContactSegments(C0.a + d, C0.b + d, C0.kind, C0.pj, C0.ek + goff)
+
+    def _pair(self, P: PartEdges, base: Shape):
+        """The base's obstacle edges, parallelograms and contacts with ``P``, numbered from 0 (None
+        for pairs large enough to be made in chunks when asked, which are not kept)."""
+        key = (id(P), base)
+        got = self._pairs.get(key)
+        if got is not None:
+            self._pairs.move_to_end(key)
+            return got
+        rings = len(base.rings) if self.part_in_part else 1
+        E = _edges_of(base, self.tol.position, True, rings, 0)
+        if P.count * E.count > LARGE_PAIRS:
+            return None
+        Q = parallelograms(P, E, self.tol.position)
+        got = (E, Q, contacts_in_blocks(P, E))
+        self._pairs[key] = got
+        self._pair_bytes += _pair_nbytes(got)
+        while self._pair_bytes > PAIR_SHARE * self.max_bytes and len(self._pairs) > 1:
+            _, gone = self._pairs.popitem(last=False)
+            self._pair_bytes -= _pair_nbytes(gone)
+        return got
 
     @staticmethod
     def _key(base: tuple, placed: tuple, n: int) -> tuple:
@@ -233,8 +287,8 @@ class IncrementalSolver:
             self.stats["evicted"] += 1
 
     def cached_bytes(self) -> int:
-        """What the cache holds: the cached states' pieces, and the obstacles alive."""
-        return self._piece_bytes + self._obstacle_bytes[0]
+        """What the cache holds: the cached states' pieces, the obstacles alive, the pairs kept."""
+        return self._piece_bytes + self._obstacle_bytes[0] + self._pair_bytes
 
     def _counted(self, ob):
         n = ob.nbytes
@@ -271,7 +325,7 @@ class IncrementalSolver:
 
     def _extend(self, P: PartEdges, container: Shape, state: _State, shape: Shape) -> _State:
         last = state.obstacles[-1]
-        ob = self._obstacle(P, shape, True, state.rings, last.goff + last.edges.count)
+        ob, own = self._placed_obstacle(P, shape, state.rings, last.goff + last.edges.count)
         rings = state.rings + (len(shape.rings) if self.part_in_part else 1)
         # 1. the old contact regions near the new obstacle, clipped by its parallelograms
         lo = np.minimum(state.p0, state.p1)
@@ -310,9 +364,7 @@ class IncrementalSolver:
         los, his = merged.boxes[:, :2], merged.boxes[:, 2:]
         meet = np.all(his >= ob.lo, axis=1) & np.all(los <= ob.hi, axis=1)
         nearby = [merged.obstacles[i] for i in np.nonzero(meet)[0]]
-        C = contacts_in_blocks(P, ob.edges)
-        C = ContactSegments(C.a, C.b, C.kind, C.pj, C.ek + ob.goff)
-        return self._add_pieces(P, container, merged, C, nearby, per_obstacle=True)
+        return self._add_pieces(P, container, merged, own, nearby, per_obstacle=True)
 
     def _add_pieces(self, P, container, state: _State, C: ContactSegments, nearby, per_obstacle: bool) -> _State:
         """Contact regions of the contacts ``C`` (obstacle edges numbered globally), clipped by
@@ -530,6 +582,13 @@ class IncrementalSolver:
             j += len(sel)
             chunk = min(64, chunk * 2)
         return best
+
+
+def _pair_nbytes(pair) -> int:
+    E, Q, C = pair
+    arrays = (E.start, E.end, E.prev, E.ring, E.index, E.start_index, E.end_index, Q.j, Q.k, Q.a, Q.b, Q.lo, Q.hi,
+              C.a, C.b, C.kind, C.pj, C.ek)
+    return sum(a.nbytes for a in arrays) + OBJECT_BYTES
 
 
 def _boxes_of(obstacles: list) -> np.ndarray:

@@ -82,5 +82,5 @@ def meets_any(pv: np.ndarray, pnext: np.ndarray, pbox: np.ndarray, us: np.ndarra
     """Set ``ok[k]`` False where the part (vertices ``pv``, edge i from i to ``pnext[i]``, local
     box ``pbox``) translated by ``us[k]`` meets a piece of ``fp``; rows already False are skipped."""
     if len(fp.box):
-        compiled.kernels().meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend, fp.comp, fp.cstart,
-                   fp.cend, ok)
+        compiled.kernels().meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend,
+                                     fp.comp, fp.cstart, fp.cend, ok)
