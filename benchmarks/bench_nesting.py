@@ -199,8 +199,8 @@ def main(argv=None) -> int:
         ok = "–" if a.no_check else check(lay)
         ref = nfp_blf(path, a.repeat) if strip and not a.no_peers else {"error": "strip packer only" if not strip else "not run"}
         rows.append((name, lay, secs, ok, ref))
-        print(f"{name:12s} constructive {pct(density(lay))} {describe(lay)} {secs:.2f} s check={ok} | "
-              f"nfp_blf {pct(ref.get('density'))} {ref.get('seconds', 0):.2f} s {ref.get('error', '')}", flush=True)
+        print(f"{name:12s} constructive {pct(density(lay))} {describe(lay)} {secs:.3f} s check={ok} | "
+              f"nfp_blf {pct(ref.get('density'))} {ref.get('seconds', 0):.3f} s {ref.get('error', '')}", flush=True)
         for T in a.time_limit:
             lay_t, secs_t = run_ours(path, time_limit=T, seed=a.seed)
             ok_t = "–" if a.no_check else check(lay_t)
@@ -234,9 +234,9 @@ def write_section(rows, search_rows, a) -> None:
         rd = ref.get("density")
         ratio = f"{d / rd:.3f}" if rd else "–"
         tr = f"{secs / ref['seconds']:.1f}×" if ref.get("seconds") else "–"
-        lines.append(f"| {name} | {pct(d)} | {describe(lay)} | {secs:.2f} s | {ok} | {pct(rd) if rd else ref.get('error')} | "
-                     f"{ref['seconds']:.2f} s |" if rd else
-                     f"| {name} | {pct(d)} | {describe(lay)} | {secs:.2f} s | {ok} | {ref.get('error')} | – |")
+        lines.append(f"| {name} | {pct(d)} | {describe(lay)} | {secs:.3f} s | {ok} | {pct(rd) if rd else ref.get('error')} | "
+                     f"{ref['seconds']:.3f} s |" if rd else
+                     f"| {name} | {pct(d)} | {describe(lay)} | {secs:.3f} s | {ok} | {ref.get('error')} | – |")
         lines[-1] += f" {ratio} | {tr} |"
     if search_rows:
         lines += ["", "### Search within a time limit, against sparrow (spyrrow, 2 workers, seed "
