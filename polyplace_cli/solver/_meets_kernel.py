@@ -85,7 +85,8 @@ def meets_any(pv, pnext, pbox, us, box, maxw, seg, estart, eend, comp, cstart, c
         ux, uy = us[k, 0], us[k, 1]
         bx0, by0, bx1, by1 = pbox[0] + ux, pbox[1] + uy, pbox[2] + ux, pbox[3] + uy
         # pieces sorted by least x: those that can reach the part start at least x >= bx0 - maxw
-        lo = np.searchsorted(box[:, 0], bx0 - maxw)
+        # (less a few units in the last place, which the subtraction may have rounded away)
+        lo = np.searchsorted(box[:, 0], (bx0 - maxw) - 1e-15 * (abs(bx0) + maxw))
         for p in range(lo, n):
             if box[p, 0] > bx1:
                 break
