@@ -300,7 +300,11 @@ def test_jobs_queued_behind_a_dying_job_are_not_blamed(jobs, tmp_path, monkeypat
         killed = 0
         while killed < 2 and not stop.is_set():
             for c in me.children():
-                if c.cmdline() == me.cmdline():
+                try:  # a child that just exited is a zombie until reaped: psutil raises on it
+                    ours = c.cmdline() == me.cmdline()
+                except psutil.Error:
+                    continue
+                if ours:
                     first = seen.setdefault(c.pid, time.monotonic())
                     if time.monotonic() - first > 0.3 and c.is_running():
                         try:
