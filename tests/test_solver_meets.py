@@ -146,7 +146,10 @@ from polyplace_cli.solver import compiled
 from polyplace_cli import warming
 tri = Shape([(0, 0), (2, 0), (0.7, 1.3)])
 parts = [Part("t", "t.dxf", tri, tri.area, quantity=150)]
-nest([Sheet.parse_spec("strip:10")], parts, NestOptions(evaluations=0))
+for _ in range(20):  # constructive passes until their slow paths have cost WARM_AFTER
+    nest([Sheet.parse_spec("strip:10")], parts, NestOptions(evaluations=0))
+    if compiled._done >= compiled.WARM_AFTER:
+        break
 for t in threading.enumerate():
     if t.name == warming.THREAD_NAME:
         t.join()

@@ -6,11 +6,14 @@ numpy or shapely version beside it, which answers until the kernels are
 ready and stays the reference the tests hold them to.
 
 numba's import alone is 0.2 s, and loading the kernels from its cache another
-0.2 s (compiling them on a fresh install, seconds): a nest of a few parts
+0.2 s; compiling them on a fresh install takes seconds, most of them holding
+the interpreter's lock, which slows the run beside it (the README's sample
+nest took 6.5 s instead of 2.6 s when it started them). A nest of a few parts
 would pay more than it saves, and a batch of small jobs would pay it in every
-worker. So the kernels are started only once the slow way has cost about as
-much (``WARM_AFTER`` seconds, as its callers estimate them from what they
-were asked), and in a thread (warming.py), so that a fresh install's
+worker. So the kernels are started only once the slow way has cost
+``WARM_AFTER`` seconds (as its callers estimate them from what they were
+asked: the sample nest costs 0.27 s of it, a 30 s search passes it in its
+first seconds), and in a thread (warming.py), so that a fresh install's
 compilation never runs inside a timed call. Before they are marked ready
 they are run on small cases and compared with the reference; a kernel that
 disagrees is never used.
@@ -25,7 +28,7 @@ from .. import warming
 __all__ = ["ready", "warm", "kernels", "WARM_AFTER"]
 
 #: seconds of work done the slow way before the kernels are started
-WARM_AFTER = 0.2
+WARM_AFTER = 1.0
 
 _READY = threading.Event()
 _STARTED = threading.Lock()
