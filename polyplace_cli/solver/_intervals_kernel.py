@@ -28,6 +28,17 @@ def _strip(al, be_lo, be_hi):
     return lam, mu, neg, (r_lo > r_hi) == neg
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _restricted(A, B, Qa, Qb, c, p, side):
+    """intervals._restricted for one pair: the strip of sides ``side`` and ``side + 1`` of
+    parallelogram ``p`` on contact ``c``, as (α, β_lo, β_hi)."""
+    dx = B[c, 0] - A[c, 0]
+    dy = B[c, 1] - A[c, 1]
+    al = Qa[p, side, 0] * dx + Qa[p, side, 1] * dy
+    aa = Qa[p, side, 0] * A[c, 0] + Qa[p, side, 1] * A[c, 1]
+    return al, Qb[p, side] - aa, Qb[p, side + 1] + aa
+
+
 @numba.njit(cache=True, nogil=True)
 def free_intervals(A, B, Qa, Qb, ci, pi, tol):
     """intervals.free_intervals on contacts ``A + ξ (B - A)`` and parallelograms (Qa, Qb) = (Q.a, Q.b),
@@ -46,12 +57,7 @@ def free_intervals(A, B, Qa, Qb, ci, pi, tol):
     r = 0
     for i in range(m):
         c, p = ci[i], pi[i]
-        dx = B[c, 0] - A[c, 0]
-        dy = B[c, 1] - A[c, 1]
-        al = Qa[p, 0, 0] * dx + Qa[p, 0, 1] * dy
-        aa = Qa[p, 0, 0] * A[c, 0] + Qa[p, 0, 1] * A[c, 1]
-        be_lo = Qb[p, 0] - aa
-        be_hi = Qb[p, 1] + aa
+        al, be_lo, be_hi = _restricted(A, B, Qa, Qb, c, p, 0)
         lam, mu, neg, never = _strip(al, be_lo, be_hi)
         if max(lam, 0.0) < min(mu, 1.0) and not never:
             rows[r] = i
@@ -74,12 +80,7 @@ def free_intervals(A, B, Qa, Qb, ci, pi, tol):
         i = rows[k]
         c, p = ci[i], pi[i]
         p_ci[k], p_pi[k] = c, p
-        dx = B[c, 0] - A[c, 0]
-        dy = B[c, 1] - A[c, 1]
-        al = Qa[p, 2, 0] * dx + Qa[p, 2, 1] * dy
-        aa = Qa[p, 2, 0] * A[c, 0] + Qa[p, 2, 1] * A[c, 1]
-        be_lo = Qb[p, 2] - aa
-        be_hi = Qb[p, 3] + aa
+        al, be_lo, be_hi = _restricted(A, B, Qa, Qb, c, p, 2)
         al2s[k], be2s[k], be3s[k] = al, be_lo, be_hi
         lam23, mu23, neg23, never = _strip(al, be_lo, be_hi)
         lk = max(r_lam01[k], lam23)

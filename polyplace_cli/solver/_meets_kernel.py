@@ -26,28 +26,30 @@ def _segments_meet(ax, ay, bx, by, cx, cy, dx, dy):
     return False
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _crosses(px, py, x0, y0, x1, y1):
+    """Does the edge (x0, y0)-(x1, y1) cross the ray from (px, py) to +x (the even-odd rule's step)?"""
+    return (y0 > py) != (y1 > py) and px < x0 + (py - y0) * (x1 - x0) / (y1 - y0)
+
+
 @numba.njit(cache=True, nogil=True)
 def _inside_segments(px, py, seg, s, e):
     """Even-odd: is (px, py) inside the rings whose edges are seg[s:e]?"""
     inside = False
     for i in range(s, e):
-        x0, y0, x1, y1 = seg[i, 0], seg[i, 1], seg[i, 2], seg[i, 3]
-        if (y0 > py) != (y1 > py):
-            if px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
-                inside = not inside
+        if _crosses(px, py, seg[i, 0], seg[i, 1], seg[i, 2], seg[i, 3]):
+            inside = not inside
     return inside
 
 
 @numba.njit(cache=True, nogil=True)
 def _inside_part(px, py, pv, pnext, ux, uy):
+    """Even-odd: is (px, py) inside the part translated by (ux, uy)?"""
     inside = False
     for i in range(len(pv)):
         j = pnext[i]
-        x0, y0 = pv[i, 0] + ux, pv[i, 1] + uy
-        x1, y1 = pv[j, 0] + ux, pv[j, 1] + uy
-        if (y0 > py) != (y1 > py):
-            if px < x0 + (py - y0) * (x1 - x0) / (y1 - y0):
-                inside = not inside
+        if _crosses(px, py, pv[i, 0] + ux, pv[i, 1] + uy, pv[j, 0] + ux, pv[j, 1] + uy):
+            inside = not inside
     return inside
 
 

@@ -32,6 +32,7 @@ first stage is one by both).
 
 from __future__ import annotations
 
+import functools
 import weakref
 
 import numpy as np
@@ -134,8 +135,9 @@ class AllowedRegion:
         pv, pnext, pbox = _part_arrays(part, angle)
         fast = compiled.ready(3e-4 + 1e-5 * len(us))  # shapely's cost, measured
         polys = None
-        for _, tree, _, flat in self._levels:
-            if fast and len(pv) * flat.max_edges <= MAX_PAIR_WORK:
+        for _, tree, _, flat_of in self._levels:
+            flat = flat_of() if fast else None
+            if flat is not None and len(pv) * flat.max_edges <= MAX_PAIR_WORK:
                 meets_any(pv, pnext, pbox, us, flat, ok)
             else:  # many edges a pair: shapely's prepared polygons index them
                 if polys is None:
@@ -197,7 +199,9 @@ def _push(levels: tuple, pieces: list) -> tuple:
     raw = np.empty(len(new), dtype=object)
     raw[:] = [g for _, g in new]
     eroded = [e for e, _ in new]
-    levels.append((new, shapely.STRtree(eroded), raw, FlatPieces(eroded)))
+    # the kernel's arrays made on first use: a run that never starts the kernels never makes them
+    flat_of = functools.lru_cache(maxsize=1)(lambda: FlatPieces(eroded))
+    levels.append((new, shapely.STRtree(eroded), raw, flat_of))
     return tuple(levels)
 
 
