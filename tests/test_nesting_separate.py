@@ -172,6 +172,34 @@ def test_a_move_stays_in_its_limits_and_never_overlaps_more_than_staying_put(sha
     assert (runs[0][0] == runs[1][0]).all() and (runs[0][1] == runs[1][1]).all()
 
 
+@pytest.mark.parametrize("blocker, turned_to", [
+    ((0.0, 0.0, 1.0), (2.0, 2.0)),  # a square where the turn about the corner goes: turned in place
+    ((1.6, 1.6, 0.3), (1.0, 1.0)),  # a small square where the turn in place goes: about the corner
+])
+def test_a_move_turns_a_part_in_place_or_about_its_reference_point(monkeypatch, blocker, turned_to):
+    """Regression: at another orientation a move looked only around the reference point where it
+    is, but orientations turn about the reference point (a corner in instance files), so a part
+    turned half round was looked for a box away and never turned in place. Both are candidates
+    now. Two triangles lie on each other, the lower left half of [1, 2]^2; the second's half turn
+    in place is the upper right half, its half turn about its corner the upper right half of
+    [0, 1]^2, and a square blocks one of them: the other is the one placement free of overlap,
+    and a move without samples (only the part where it is, at each orientation) must find it."""
+    tri = shapely.Polygon([(0, 0), (1, 0), (0, 1)])
+    turned = shapely.affinity.rotate(tri, 180, origin=(0, 0))
+    x, y, side = blocker
+    sq = Shape.rectangle(0, 0, side, side).to_shapely()
+    pieces = [Piece.of((tri,), (tri,)), Piece.of((tri, turned), (tri, turned)), Piece.of((sq,), (sq,))]
+    for name, value in (("GLOBAL_SAMPLES", 0), ("LOCAL_SAMPLES", 0), ("DESCENT_ROUNDS", 0)):
+        monkeypatch.setattr("polyplace_cli.nesting.separate." + name, value)
+    sep = Separator(pieces, (0.0, 0.0, 4.0, 4.0), random.Random(0), Budget(), 1e-9)
+    sep.load([0, 0, 0], [(1.0, 1.0), (1.0, 1.0), (x, y)])
+    assert sep.total() > 0
+    sep.move(1, 4.0)
+    assert int(sep.orient[1]) == 1
+    assert sep.pos[1].tolist() == list(turned_to)
+    assert sep.total() == 0
+
+
 def test_the_separator_resolves_a_squeezed_row_of_squares():
     sq = Shape.rectangle(0, 0, 1, 1).to_shapely()
     piece = Piece.of((sq,), (sq,))

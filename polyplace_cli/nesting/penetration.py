@@ -207,32 +207,55 @@ def best_move(mover, o0, kind_of, limits, size, n_global, n_local, scales, patte
               kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w, state, missing):
     """Where part ``mover`` (now at orientation ``o0``) overlaps the others least, weighted by ``w``.
 
-    Candidates: staying put; per orientation ``o`` whose ``limits[o]`` (the
-    translations keeping it in the box: x0, y0, x1, y1) are not empty,
-    ``n_global`` uniform ones and ``n_local`` normal ones around where it is
-    (a quarter as many at another orientation), their spread ``size`` times
-    one of ``scales``; then ``rounds`` of a pattern search (``pattern`` times
-    ``size``) from the best. Returns (orientation, x, y, value, missing count).
+    Candidates: per orientation ``o`` whose ``limits[o]`` (the translations
+    keeping it in the box: x0, y0, x1, y1) are not empty, the part where it
+    is, ``n_global`` uniform ones and ``n_local`` normal ones around where it
+    is (a quarter as many at another orientation), their spread ``size``
+    times one of ``scales``; then ``rounds`` of a pattern search (``pattern``
+    times ``size``) from the best. Returns (orientation, x, y, value, missing
+    count).
+
+    At another orientation, "where it is" is two places: the part turned in
+    place (its box centred where it was) and turned about its reference
+    point, half the normal ones around each. The orientations turn about the
+    reference point, which instance files put at a corner, so until the
+    turn in place was added a trousers panel turned half round was only
+    looked for 59 long away; the turn about the corner stays, as a move to
+    the next slot (without it jakobs1's squeezes stalled at 86-87 % at three
+    seeds of six, where they reach 89 %). The box centre moves as the
+    limits' centre does (both are the box less the part's bounds).
     """
     px, py = pos[mover, 0], pos[mover, 1]
     best_o, bx, by, bv = o0, px, py, np.inf
     nmiss = 0
+    mx0 = 0.5 * (limits[o0, 0] + limits[o0, 2])
+    my0 = 0.5 * (limits[o0, 1] + limits[o0, 3])
     for o in range(len(kind_of)):
         lx, ly, hx, hy = limits[o, 0], limits[o, 1], limits[o, 2], limits[o, 3]
         if hx < lx or hy < ly:
             continue
         ck = kind_of[o]
         m = n_local if o == o0 else n_local // 4
-        for c in range(1 + n_global + m):
+        # turned in place: its box centred where it was
+        ox = px if o == o0 else px + 0.5 * (lx + hx) - mx0
+        oy = py if o == o0 else py + 0.5 * (ly + hy) - my0
+        extra = 0 if o == o0 else 1
+        for c in range(1 + extra + n_global + m):
             if c == 0:
+                cx, cy = ox, oy
+            elif c <= extra:
                 cx, cy = px, py
-            elif c <= n_global:
+            elif c <= extra + n_global:
                 cx = lx + (hx - lx) * _uniform(state)
                 cy = ly + (hy - ly) * _uniform(state)
             else:
                 sc = size * scales[min(int(_uniform(state) * len(scales)), len(scales) - 1)]
-                cx = px + _normal(state) * sc
-                cy = py + _normal(state) * sc
+                if o != o0 and c % 2 == 0:
+                    cx = px + _normal(state) * sc
+                    cy = py + _normal(state) * sc
+                else:
+                    cx = ox + _normal(state) * sc
+                    cy = oy + _normal(state) * sc
             cx = min(max(cx, lx), hx)
             cy = min(max(cy, ly), hy)
             v, nmiss = _value(cx, cy, ck, mover, kinds, pos, boxes, bounds, table, pp, ppbox, axes, ax, zero, w,
