@@ -178,7 +178,12 @@ class Shape:
 
     def translated(self, x: float, y: float) -> "Shape":
         d = np.array([x, y], dtype=float)
-        out = Shape(self.outer + d, tuple(h + d for h in self.holes))
+        # made without __post_init__: a translate keeps each ring's orientation, so re-orienting
+        # it (a signed area per ring) only cost time, a tenth of a constructive pass that makes
+        # a shape per candidate and per placed part
+        out = object.__new__(Shape)
+        object.__setattr__(out, "outer", self.outer + d)
+        object.__setattr__(out, "holes", tuple(h + d for h in self.holes))
         if "_moved_from" not in self.__dict__:
             # its vertices are exactly self's + d: caches of self's geometry serve it, moved
             object.__setattr__(out, "_moved_from", (self, d))

@@ -361,6 +361,28 @@ def test_a_shape_turned_by_its_symmetry_is_its_own_translate():
     assert not translate_of(lopsided, _turned(lopsided, 180), eps)
 
 
+def test_distinct_orientations_keeps_what_the_pairwise_definition_keeps():
+    # the box pre-check and the outlines made once per shape change only the time: the orientations
+    # kept are those no earlier kept one is a translate of, by translate_of itself
+    from polyplace_cli.nesting.congruent import distinct_orientations, translate_of
+
+    eps = 1e-9
+    t = 2 * np.pi * np.arange(12) / 12
+    shapes = [Shape.rectangle(0, 0, 6, 2), Shape.rectangle(0, 0, 3, 3), _l_part(0, 0, "L").shape,
+              Shape.rectangle(0, 0, 3 + 5e-9, 3),  # boxes within the pre-check's 8 eps, not a translate
+              Shape(np.column_stack([np.cos(t), np.sin(t)]))]
+    angles = [0, 30, 90, 180, 270]
+    for s in shapes:
+        got = distinct_orientations(lambda a: _turned(s, a), angles, eps)
+        want: list = []
+        for a in angles:
+            if not any(translate_of(_turned(s, k), _turned(s, a), eps) for k in want):
+                want.append(a)
+        assert got == want
+    # the near-square: 90 degrees kept (its sides differ by 5 eps), 180 and 270 repeat 0 and 90
+    assert distinct_orientations(lambda a: _turned(shapes[3], a), angles, eps) == [0, 30, 90]
+
+
 def test_symmetric_orientations_are_asked_once_and_the_layout_is_the_same(monkeypatch):
     # rectangles at 4 angles: 180 and 270 repeat 0 and 90, so half the questions; the placements
     # are those of asking all four (the earlier of two equal candidates was kept anyway)

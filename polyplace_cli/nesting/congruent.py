@@ -117,14 +117,36 @@ def translate_of(a: Shape, b: Shape, eps: float) -> bool:
     those of the other, occupying the same region. Vertices on a straight edge
     are not compared (``_corners``): the region is what must match.
     """
+    return _translate_of(a, None, b, None, eps)
+
+
+def _outline(shape: Shape, eps: float) -> tuple[np.ndarray, ...]:
+    """The shape's rings without their straight-through vertices (``_corners``), outer first."""
+    return tuple(_corners(r, eps) for r in shape.rings)
+
+
+def _may_be_translate(a: Shape, b: Shape, eps: float) -> bool:
+    """As many rings, and boxes of the same size within the few ``eps`` that the outlines' dropped
+    vertices and the match allow: a part turned by 90 degrees that is not square fails here,
+    before its outline is made (a Python loop over its vertices: a sixth of mao's constructive pass)."""
     if len(a.rings) != len(b.rings):
         return False
-    lo_a, lo_b = a.outer.min(axis=0), b.outer.min(axis=0)
-    if not _ring_match(_corners(a.outer, eps) - lo_a, _corners(b.outer, eps) - lo_b, eps):
+    sa = a.outer.max(axis=0) - a.outer.min(axis=0)
+    sb = b.outer.max(axis=0) - b.outer.min(axis=0)
+    return bool(np.max(np.abs(sa - sb)) <= 8 * eps)
+
+
+def _translate_of(a: Shape, ca, b: Shape, cb, eps: float) -> bool:
+    """``translate_of`` with the outlines ``ca``, ``cb`` of ``a`` and ``b`` given, or None (made here)."""
+    if not _may_be_translate(a, b, eps):
         return False
-    free = [_corners(h, eps) - lo_b for h in b.holes]
-    for h in a.holes:
-        h = _corners(h, eps)
+    lo_a, lo_b = a.outer.min(axis=0), b.outer.min(axis=0)
+    ca = _outline(a, eps) if ca is None else ca
+    cb = _outline(b, eps) if cb is None else cb
+    if not _ring_match(ca[0] - lo_a, cb[0] - lo_b, eps):
+        return False
+    free = [g - lo_b for g in cb[1:]]
+    for h in ca[1:]:
         hit = next((i for i, g in enumerate(free) if _ring_match(h - lo_a, g, eps)), None)
         if hit is None:
             return False
@@ -138,9 +160,20 @@ def distinct_orientations(oriented, orientations: list, eps: float) -> list:
     The placer keeps the earlier of two equal candidates, so asking the later
     one only repeats a query whose answer cannot win.
     """
-    kept: list = []
+    kept: list = []  # (orientation, its shape, the shape's outline or None until needed)
     for o in orientations:
         s = oriented(o)
-        if not any(translate_of(oriented(k), s, eps) for k in kept):
-            kept.append(o)
-    return kept
+        cs = None
+        for i, (k, ks, kc) in enumerate(kept):
+            if not _may_be_translate(ks, s, eps):
+                continue
+            if kc is None:
+                kc = _outline(ks, eps)
+                kept[i] = (k, ks, kc)
+            if cs is None:
+                cs = _outline(s, eps)
+            if _translate_of(ks, kc, s, cs, eps):
+                break
+        else:
+            kept.append((o, s, cs))
+    return [o for o, _, _ in kept]
