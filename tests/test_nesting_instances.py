@@ -18,13 +18,14 @@ def _run(instances, name, **options):
 
 
 @pytest.mark.shared
-@pytest.mark.parametrize("name,evaluations", [("dighe1", 300), ("dighe2", 30000)])
+@pytest.mark.parametrize("name,evaluations", [("dighe1", 300), ("dighe2", 100000)])
 def test_jigsaws_pack_to_their_exact_optimum(instances, tmp_path, name, evaluations):
     # pieces that tile a 100 x 100 square: every piece of the tiling is an exact fit. dighe1 falls
-    # to the contact greedy at once; dighe2 to its randomized passes (seed 0 within 30,000
-    # evaluations, about 5 s, seeds 0-4 within 60,000; most evaluations are the separator's cheap
-    # moves. Before the passes' share counted in work, seeds 0-4 took 10,000: the passes had most
-    # of the time, which cost shapes0 its squeezes)
+    # to the contact greedy at once; dighe2 to its randomized passes (seed 0 within 100,000
+    # evaluations, about 5 s; seeds 1, 3 and 4 within 60,000, seed 2 past 100,000, and seeds 0-3 at
+    # 30 s; most evaluations are the separator's cheap moves. Before the passes' share counted in
+    # work, seeds 0-4 took 10,000: the passes had most of the time, which cost shapes0 its
+    # squeezes; with a move weighed 0.03 of a question, seed 0 took 30,000)
     lay = _run(instances, name, evaluations=evaluations, seed=0)
     assert not lay.unplaced
     assert lay.sheets[0].length() == pytest.approx(100.0, abs=1e-9)

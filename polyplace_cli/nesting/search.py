@@ -70,12 +70,16 @@ GREEDY_COST = 300
 #: the search ends after this many moves in a row that asked the solver nothing
 IDLE_MOVES = 200
 #: share of the search's work that squeezing the strip may take, a separator move counting as
-#: MOVE_COST of a question to the solver, so that the count stays the clock. Set when a move cost
-#: about 0.03 of a question in time; since b551660 it costs 0.011-0.031 (0.07-0.19 ms against 4-8 ms,
-#: 8 strips at 10 s), which gives squeezes about 80 % of the time. 0.015 (90 % of the time again)
-#: was tried at 30 s, seed 0: 8 of 12 strips lower (jakobs1 by 5.5 points), albano and dagli up by 0.7-1
+#: MOVE_COST of a question to the solver, so that the count stays the clock. 0.03 was a move's cost
+#: in time when it was set (run 7). Measured again on d773c2d (14 strips, 20 s, seed 0: the time
+#: inside squeezes per move against the time inside order moves per question), a move costs
+#: 0.009-0.026 of a question (35-100 us against 2.8-4.5 ms), median 0.012: at 0.03 squeezes had
+#: 70-75 % of the time, and order moves, which improved the best 0-1 times in 10-63 tries a run,
+#: 15-25 %. At 0.01, 30 s, seeds 0-3: +0.24 points of density over the 48 non-jigsaw strip-seeds
+#: (26 up, 20 down), 45 of 48 at 0.97 of sparrow against 44 (BENCHMARKS.md). (0.015 was tried on
+#: b551660, whose squeezes went on from the best, not their own line: jakobs1 lost 5.5 points.)
 SQUEEZE_SHARE = 0.9
-MOVE_COST = 0.03
+MOVE_COST = 0.01
 #: the squeeze's first (and largest) share of the length, and its least
 SQUEEZE_START = 0.005  # 0.02 until run 9: 7 attempts in 30 s on shirts, each about 4 s
 SQUEEZE_LEAST = 0.0005
