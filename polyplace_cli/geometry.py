@@ -179,8 +179,8 @@ class Shape:
     def translated(self, x: float, y: float) -> "Shape":
         d = np.array([x, y], dtype=float)
         # made without __post_init__: a translate keeps each ring's orientation, so re-orienting
-        # it (a signed area per ring) only cost time, a tenth of a constructive pass that makes
-        # a shape per candidate and per placed part
+        # it (a signed area per ring) only cost time, 5 % of shapes0's constructive pass, which
+        # makes a shape per candidate and per placed part
         out = object.__new__(Shape)
         object.__setattr__(out, "outer", self.outer + d)
         object.__setattr__(out, "holes", tuple(h + d for h in self.holes))

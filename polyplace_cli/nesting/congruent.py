@@ -128,7 +128,7 @@ def _outline(shape: Shape, eps: float) -> tuple[np.ndarray, ...]:
 def _may_be_translate(a: Shape, b: Shape, eps: float) -> bool:
     """As many rings, and boxes of the same size within the few ``eps`` that the outlines' dropped
     vertices and the match allow: a part turned by 90 degrees that is not square fails here,
-    before its outline is made (a Python loop over its vertices: a sixth of mao's constructive pass)."""
+    before its outline is made (a Python loop over its vertices: 9 % of mao's constructive pass)."""
     if len(a.rings) != len(b.rings):
         return False
     sa = a.outer.max(axis=0) - a.outer.min(axis=0)

@@ -75,9 +75,10 @@ IDLE_MOVES = 200
 #: inside squeezes per move against the time inside order moves per question), a move costs
 #: 0.009-0.026 of a question (35-100 us against 2.8-4.5 ms), median 0.012: at 0.03 squeezes had
 #: 70-75 % of the time, and order moves, which improved the best 0-1 times in 10-63 tries a run,
-#: 15-25 %. At 0.01, 30 s, seeds 0-3: +0.24 points of density over the 48 non-jigsaw strip-seeds
-#: (26 up, 20 down), 45 of 48 at 0.97 of sparrow against 44 (BENCHMARKS.md). (0.015 was tried on
-#: b551660, whose squeezes went on from the best, not their own line: jakobs1 lost 5.5 points.)
+#: 15-25 %. At 0.01, 30 s, seeds 0-3 (runs 36-39): +0.22 points of density over the 48 non-jigsaw
+#: strip-seeds (26 up, 20 down), 45 of 48 at 0.97 of sparrow against 44 (BENCHMARKS.md). (0.015
+#: was tried on b551660, whose squeezes went on from the best, not their own line: jakobs1 lost
+#: 5.5 points.)
 SQUEEZE_SHARE = 0.9
 MOVE_COST = 0.01
 #: the squeeze's first (and largest) share of the length, and its least
