@@ -117,7 +117,7 @@ def translate_of(a: Shape, b: Shape, eps: float) -> bool:
     those of the other, occupying the same region. Vertices on a straight edge
     are not compared (``_corners``): the region is what must match.
     """
-    return _translate_of(a, None, b, None, eps)
+    return _may_be_translate(a, b, eps) and _same_outline(a, _outline(a, eps), b, _outline(b, eps), eps)
 
 
 def _outline(shape: Shape, eps: float) -> tuple[np.ndarray, ...]:
@@ -136,13 +136,9 @@ def _may_be_translate(a: Shape, b: Shape, eps: float) -> bool:
     return bool(np.max(np.abs(sa - sb)) <= 8 * eps)
 
 
-def _translate_of(a: Shape, ca, b: Shape, cb, eps: float) -> bool:
-    """``translate_of`` with the outlines ``ca``, ``cb`` of ``a`` and ``b`` given, or None (made here)."""
-    if not _may_be_translate(a, b, eps):
-        return False
+def _same_outline(a: Shape, ca, b: Shape, cb, eps: float) -> bool:
+    """Do the outlines ``ca`` of ``a`` and ``cb`` of ``b`` match, each from its shape's least corner?"""
     lo_a, lo_b = a.outer.min(axis=0), b.outer.min(axis=0)
-    ca = _outline(a, eps) if ca is None else ca
-    cb = _outline(b, eps) if cb is None else cb
     if not _ring_match(ca[0] - lo_a, cb[0] - lo_b, eps):
         return False
     free = [g - lo_b for g in cb[1:]]
@@ -158,22 +154,20 @@ def distinct_orientations(oriented, orientations: list, eps: float) -> list:
     """``orientations`` without those whose shape (``oriented(o)``) is an earlier one's translate.
 
     The placer keeps the earlier of two equal candidates, so asking the later
-    one only repeats a query whose answer cannot win.
+    one only repeats a query whose answer cannot win. Each shape's outline is
+    made once, and only when a box comparison leaves the question open.
     """
-    kept: list = []  # (orientation, its shape, the shape's outline or None until needed)
-    for o in orientations:
-        s = oriented(o)
-        cs = None
-        for i, (k, ks, kc) in enumerate(kept):
-            if not _may_be_translate(ks, s, eps):
-                continue
-            if kc is None:
-                kc = _outline(ks, eps)
-                kept[i] = (k, ks, kc)
-            if cs is None:
-                cs = _outline(s, eps)
-            if _translate_of(ks, kc, s, cs, eps):
-                break
-        else:
-            kept.append((o, s, cs))
-    return [o for o, _, _ in kept]
+    shapes = [oriented(o) for o in orientations]
+    outlines: dict = {}
+
+    def outline(i: int):
+        if i not in outlines:
+            outlines[i] = _outline(shapes[i], eps)
+        return outlines[i]
+
+    kept: list[int] = []
+    for n, s in enumerate(shapes):
+        if not any(_may_be_translate(shapes[k], s, eps) and _same_outline(shapes[k], outline(k), s, outline(n), eps)
+                   for k in kept):
+            kept.append(n)
+    return [orientations[k] for k in kept]
