@@ -173,6 +173,24 @@ class Shape:
         """The shape mapped by an affine 2x3 matrix (orientation re-normalized)."""
         return Shape(apply_matrix(matrix, self.outer), tuple(apply_matrix(matrix, h) for h in self.holes))
 
+    def mapped(self, matrix: "Matrix") -> "Shape":
+        """``transformed`` for the nesting's own shapes, each ring's orientation following the
+        matrix's determinant instead of being measured again: kept when it is positive (a
+        rotation), reversed when negative (a mirror). The same rings as ``transformed`` gives
+        wherever a ring's area is not lost in rounding; made once per part and orientation, the
+        signed areas were 5 % of fu's constructive pass."""
+        (a, b, _), (c, d, _) = matrix
+        det = a * d - b * c
+        if det == 0:
+            return self.transformed(matrix)
+        rings = [apply_matrix(matrix, r) for r in self.rings]
+        if det < 0:
+            rings = [np.ascontiguousarray(r[::-1]) for r in rings]
+        out = object.__new__(Shape)
+        object.__setattr__(out, "outer", rings[0])
+        object.__setattr__(out, "holes", tuple(rings[1:]))
+        return out
+
     def placed(self, angle: float, x: float = 0.0, y: float = 0.0, mirrored: bool = False) -> "Shape":
         return self.transformed(placement_matrix(angle, x, y, mirrored))
 

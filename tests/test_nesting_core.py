@@ -361,6 +361,21 @@ def test_a_shape_turned_by_its_symmetry_is_its_own_translate():
     assert not translate_of(lopsided, _turned(lopsided, 180), eps)
 
 
+def test_mapped_shapes_are_the_transformed_ones():
+    # Shape.mapped takes each ring's orientation from the matrix (kept, or reversed by a mirror)
+    # where transformed measures it again: the same rings, bit for bit, holes included
+    from polyplace_cli.geometry import placement_matrix
+
+    plate = Shape(_l_part(0, 0, "L").shape.outer, (Shape.rectangle(0.2, 0.2, 0.6, 0.5).outer[::-1],))
+    for deg in (0, 30, 90, 180, 271.5):
+        for mirrored in (False, True):
+            m = placement_matrix(math.radians(deg), 1.5, -2.0, mirrored)
+            a, b = plate.mapped(m), plate.transformed(m)
+            assert len(a.rings) == len(b.rings) == 2
+            assert all(np.array_equal(x, y) and x.flags.c_contiguous for x, y in zip(a.rings, b.rings))
+            assert a.area > 0 and math.isclose(a.area, plate.area)
+
+
 def test_distinct_orientations_keeps_what_the_pairwise_definition_keeps():
     # the box pre-check and the outlines made once per shape change only the time: the orientations
     # kept are those no earlier kept one is a translate of, by translate_of itself

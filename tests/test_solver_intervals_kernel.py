@@ -74,3 +74,34 @@ def test_exact_fits_holes_and_combs():
 
 def test_the_self_test_runs_the_kernel():
     assert intervals.self_test()
+
+
+def _brute_pairs(clo, chi, qlo, qhi):
+    meet = ((clo[:, None, 0] <= qhi[None, :, 0]) & (qlo[None, :, 0] <= chi[:, None, 0])
+            & (clo[:, None, 1] <= qhi[None, :, 1]) & (qlo[None, :, 1] <= chi[:, None, 1]))
+    return np.nonzero(meet)  # row-major: by contact, then parallelogram
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 40), st.integers(0, 120), st.booleans(), st.integers(0, 2**32 - 1))
+def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
+    # the kernel and shapely's tree (whose answer is put in the kernel's order) against all pairs
+    # compared: integer boxes touch along sides and corners, points and segments among them, and
+    # a tenth are as long as a container's edges (the kernel compares those with every box)
+    rng = np.random.default_rng(seed)
+
+    def boxes(k):
+        if integer:
+            lo = rng.integers(0, 20, (k, 2)).astype(float)
+            size = rng.integers(0, 4, (k, 2)).astype(float)
+        else:
+            lo = rng.uniform(-5, 15, (k, 2))
+            size = rng.exponential(1.5, (k, 2)) * (rng.random((k, 2)) > 0.1)
+        size[rng.random(k) < 0.1, 0] = 40.0
+        return lo, lo + size
+
+    clo, chi = boxes(n)
+    qlo, qhi = boxes(m)
+    want = _brute_pairs(clo, chi, qlo, qhi)
+    for got in (compiled.kernels().box_pairs(clo, chi, qlo, qhi), intervals._box_pairs_shapely(clo, chi, qlo, qhi)):
+        assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])

@@ -91,6 +91,16 @@ def _corners(ring: np.ndarray, eps: float) -> np.ndarray:
     # start at a vertex that is certainly a corner: the lowest-leftmost is a vertex of the hull
     s = int(np.lexsort((ring[:, 1], ring[:, 0]))[0])
     r = np.roll(ring, -s, axis=0)
+    # a run of dropped vertices starts with one within eps of the chord between its two
+    # neighbours (the loop's first test after a kept vertex); where none is, none is dropped and
+    # the loop (a Python step per vertex, most of distinct_orientations' time) is not needed
+    prev, nxt = r[:-1], np.roll(r, -1, axis=0)[1:]
+    d = nxt - prev
+    ln = np.hypot(d[:, 0], d[:, 1])
+    mid = r[1:]
+    near = (ln > 0) & (np.abs((mid[:, 0] - prev[:, 0]) * d[:, 1] - (mid[:, 1] - prev[:, 1]) * d[:, 0]) <= eps * ln)
+    if not near.any():
+        return r
     kept = [0]
     run: list[int] = []  # dropped since the last kept vertex
     for i in range(1, n):
@@ -131,9 +141,8 @@ def _may_be_translate(a: Shape, b: Shape, eps: float) -> bool:
     before its outline is made (a Python loop over its vertices: 9 % of mao's constructive pass)."""
     if len(a.rings) != len(b.rings):
         return False
-    sa = a.outer.max(axis=0) - a.outer.min(axis=0)
-    sb = b.outer.max(axis=0) - b.outer.min(axis=0)
-    return bool(np.max(np.abs(sa - sb)) <= 8 * eps)
+    ba, bb = a.bounds, b.bounds
+    return max(abs((ba[2] - ba[0]) - (bb[2] - bb[0])), abs((ba[3] - ba[1]) - (bb[3] - bb[1]))) <= 8 * eps
 
 
 def _same_outline(a: Shape, ca, b: Shape, cb, eps: float) -> bool:

@@ -31,7 +31,7 @@ class Orientation:
 
 def mirrored_shape(shape: Shape) -> Shape:
     """``M shape`` (x -> -x), the shape a mirrored placement rotates."""
-    return shape.transformed(placement_matrix(0.0, 0.0, 0.0, True))
+    return shape.mapped(placement_matrix(0.0, 0.0, 0.0, True))
 
 
 @dataclass(eq=False)
@@ -72,7 +72,7 @@ class PartType:
         """``R(angle) M shape``: the part as placed with its reference point at the origin."""
         s = self._oriented.get(o)
         if s is None:
-            s = self.part.shape.transformed(placement_matrix(o.angle, 0.0, 0.0, o.mirrored))
+            s = self.part.shape.mapped(placement_matrix(o.angle, 0.0, 0.0, o.mirrored))
             if len(self._oriented) < 4096:
                 self._oriented[o] = s
         return s

@@ -207,3 +207,62 @@ def _side_ratio(code, al0, al2, be0, be1, be2, be3):
     if q == 2:
         return be2[row] / al2[row]
     return be3[row] / -al2[row]
+
+
+@numba.njit(cache=True, nogil=True)
+def box_pairs(clo, chi, qlo, qhi):
+    """intervals.candidate_pairs on boxes: every (c, q) whose closed boxes [clo, chi] and
+    [qlo, qhi] meet, ordered by c, then q (as the numpy version orders shapely's answer).
+
+    The boxes of q sorted by their low x; a box c meets those whose low x lies in
+    [clo.x - w, chi.x], with w the widest of them, and is compared with every box wider than
+    four times the median (a container's long edges) directly."""
+    n, m = len(clo), len(qlo)
+    if n == 0 or m == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    w = qhi[:, 0] - qlo[:, 0]
+    cut = 4.0 * np.median(w)
+    wide = np.flatnonzero(w > cut)
+    narrow = np.flatnonzero(w <= cut)
+    order = narrow[np.argsort(qlo[narrow, 0], kind="mergesort")]
+    xs = qlo[order, 0]
+    reach = 0.0
+    for k in narrow:
+        reach = max(reach, w[k])
+    # hi = lo + w holds only up to rounding: the window reaches a little further (its extra
+    # boxes are compared like the others)
+    reach += 1e-9 * reach
+    cap = max(16, 4 * (n + m))
+    out_c = np.empty(cap, np.int64)
+    out_q = np.empty(cap, np.int64)
+    buf = np.empty(m, np.int64)
+    r = 0
+    for c in range(n):
+        x0, y0, x1, y1 = clo[c, 0], clo[c, 1], chi[c, 0], chi[c, 1]
+        start = x0 - reach
+        start -= 1e-12 * abs(start)
+        k = 0
+        for j in range(np.searchsorted(xs, start, side="left"), np.searchsorted(xs, x1, side="right")):
+            q = order[j]
+            if qhi[q, 0] >= x0 and qlo[q, 1] <= y1 and qhi[q, 1] >= y0:
+                buf[k] = q
+                k += 1
+        for q in wide:
+            if qlo[q, 0] <= x1 and qhi[q, 0] >= x0 and qlo[q, 1] <= y1 and qhi[q, 1] >= y0:
+                buf[k] = q
+                k += 1
+        if k == 0:
+            continue
+        if r + k > cap:
+            cap = max(2 * cap, r + k)
+            grown_c = np.empty(cap, np.int64)
+            grown_q = np.empty(cap, np.int64)
+            grown_c[:r] = out_c[:r]
+            grown_q[:r] = out_q[:r]
+            out_c, out_q = grown_c, grown_q
+        got = np.sort(buf[:k])
+        for i in range(k):
+            out_c[r + i] = c
+            out_q[r + i] = got[i]
+        r += k
+    return out_c[:r].copy(), out_q[:r].copy()

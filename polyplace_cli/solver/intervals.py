@@ -194,9 +194,21 @@ def candidate_pairs(C: ContactSegments, Q: Parallelograms) -> tuple[np.ndarray, 
     if C.count == 0 or Q.count == 0:
         z = np.zeros(0, dtype=int)
         return z, z
-    tree = shapely.STRtree(_envelopes(Q.lo, Q.hi))
-    ci, pi = tree.query(shapely.linestrings(np.stack([C.a, C.b], axis=1)))
-    return ci, pi
+    lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
+    if compiled.ready(2e-4 + 1e-6 * (C.count + Q.count)):  # shapely's cost, measured
+        return compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(Q.lo, dtype=float),
+                                            np.ascontiguousarray(Q.hi, dtype=float))
+    return _box_pairs_shapely(lo, hi, Q.lo, Q.hi)
+
+
+def _box_pairs_shapely(lo, hi, qlo, qhi) -> tuple[np.ndarray, np.ndarray]:
+    """candidate_pairs by shapely's tree, in the kernel's order: by contact, then parallelogram
+    (the order decides which of two parallelograms ending a free interval at the same point
+    names its end, so the two must agree)."""
+    tree = shapely.STRtree(_envelopes(qlo, qhi))
+    ci, pi = tree.query(_envelopes(lo, hi))
+    o = np.lexsort((pi, ci))
+    return ci[o], pi[o]
 
 
 def _sides(Q: Parallelograms):
@@ -263,7 +275,7 @@ def _free_intervals_compiled(C: ContactSegments, Q: Parallelograms, tol: float, 
 
 
 def self_test() -> bool:
-    """Does the compiled kernel answer a small case (an L among squares) as numpy does, bit for bit?"""
+    """Do the compiled kernels answer a small case (an L among squares) as numpy and shapely do, bit for bit?"""
     from ..geometry import Shape
     from .contacts import contact_segments, obstacle_edges, part_edges
     from .types import ObstacleSet
@@ -274,11 +286,13 @@ def self_test() -> bool:
                                                           Shape.rectangle(3.5, 1, 4.5, 3)), True)
     P, E = part_edges(part, 0.3, tol), obstacle_edges(obstacles, tol)
     C, Q = contact_segments(P, E), parallelograms(P, E, tol)
-    ci, pi = candidate_pairs(C, Q)
+    lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
+    ci, pi = _box_pairs_shapely(lo, hi, Q.lo, Q.hi)
+    kci, kpi = compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(Q.lo), np.ascontiguousarray(Q.hi))
     a, b = _free_intervals_numpy(C, Q, tol, ci, pi), _free_intervals_compiled(C, Q, tol, ci, pi)
     same = [np.array_equal(getattr(a, f), getattr(b, f)) for f in
             ("contact", "x0", "x1", "end0", "end1", "pair_contact", "pair_parallelogram", "pair_alpha", "pair_beta")]
-    return a.count > 0 and all(same)
+    return a.count > 0 and all(same) and len(ci) > 0 and np.array_equal(ci, kci) and np.array_equal(pi, kpi)
 
 
 def _free_intervals_numpy(C: ContactSegments, Q: Parallelograms, tol: float, ci, pi) -> FreeIntervals:
