@@ -195,7 +195,7 @@ def candidate_pairs(C: ContactSegments, Q: Parallelograms) -> tuple[np.ndarray, 
         z = np.zeros(0, dtype=int)
         return z, z
     lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
-    if compiled.ready(2e-4 + 1e-6 * (C.count + Q.count)):  # shapely's cost, measured
+    if compiled.ready(5e-5 + 2e-6 * (C.count + Q.count)):  # shapely's cost, measured (2.2 us a box)
         return compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(Q.lo, dtype=float),
                                             np.ascontiguousarray(Q.hi, dtype=float))
     return _box_pairs_shapely(lo, hi, Q.lo, Q.hi)
