@@ -169,6 +169,15 @@ class Shape:
         return state
 
     # -- transforms ----------------------------------------------------------
+    @staticmethod
+    def _oriented_already(outer: np.ndarray, holes: tuple) -> "Shape":
+        """A shape of rings known to be oriented (outer counter-clockwise, holes clockwise) and
+        contiguous, made without ``__post_init__``'s signed area per ring."""
+        out = object.__new__(Shape)
+        object.__setattr__(out, "outer", outer)
+        object.__setattr__(out, "holes", holes)
+        return out
+
     def transformed(self, matrix: "Matrix") -> "Shape":
         """The shape mapped by an affine 2x3 matrix (orientation re-normalized)."""
         return Shape(apply_matrix(matrix, self.outer), tuple(apply_matrix(matrix, h) for h in self.holes))
@@ -186,10 +195,7 @@ class Shape:
         rings = [apply_matrix(matrix, r) for r in self.rings]
         if det < 0:
             rings = [np.ascontiguousarray(r[::-1]) for r in rings]
-        out = object.__new__(Shape)
-        object.__setattr__(out, "outer", rings[0])
-        object.__setattr__(out, "holes", tuple(rings[1:]))
-        return out
+        return Shape._oriented_already(rings[0], tuple(rings[1:]))
 
     def placed(self, angle: float, x: float = 0.0, y: float = 0.0, mirrored: bool = False) -> "Shape":
         return self.transformed(placement_matrix(angle, x, y, mirrored))
@@ -199,9 +205,7 @@ class Shape:
         # made without __post_init__: a translate keeps each ring's orientation, so re-orienting
         # it (a signed area per ring) only cost time, 5 % of shapes0's constructive pass, which
         # makes a shape per candidate and per placed part
-        out = object.__new__(Shape)
-        object.__setattr__(out, "outer", self.outer + d)
-        object.__setattr__(out, "holes", tuple(h + d for h in self.holes))
+        out = Shape._oriented_already(self.outer + d, tuple(h + d for h in self.holes))
         if "_moved_from" not in self.__dict__:
             # its vertices are exactly self's + d: caches of self's geometry serve it, moved
             object.__setattr__(out, "_moved_from", (self, d))

@@ -211,7 +211,7 @@ def _side_ratio(code, al0, al2, be0, be1, be2, be3):
 
 @numba.njit(cache=True, nogil=True)
 def box_pairs(clo, chi, qlo, qhi):
-    """intervals.candidate_pairs on boxes: every (c, q) whose closed boxes [clo, chi] and
+    """intervals.box_pairs: every (c, q) whose closed boxes [clo, chi] and
     [qlo, qhi] meet, ordered by c, then q (as the numpy version orders shapely's answer).
 
     The boxes of q sorted by their low x; a box c meets those whose low x lies in

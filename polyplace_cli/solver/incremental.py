@@ -35,7 +35,7 @@ from ..geometry import Shape, Tolerance
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, part_edges
 from .feasibility import AllowedRegion
 from .fixed import WINDOW_SLACK
-from .intervals import Parallelograms, candidate_pairs, free_intervals, next_in_ring, parallelograms
+from .intervals import Parallelograms, box_pairs, free_intervals, next_in_ring, parallelograms
 from .obstacle_pairs import (LARGE_PAIRS, DenseObstacle, concat_parallelograms, contacts_in_blocks, make_obstacle,
                              make_obstacles)
 from .types import Contact, ContactKind, FreeVertex, ObstacleSet
@@ -378,9 +378,9 @@ class IncrementalSolver:
         dense = [o for o in nearby if isinstance(o, DenseObstacle)]
         Qs, cis, pis, off = [], [], [], 0
         if dense and not per_obstacle:
-            # one pass over everything: one tree over all their parallelograms
+            # one pass over everything: one sweep over all their parallelograms
             Q = concat_parallelograms([o.para for o in dense])
-            ci, pi = candidate_pairs(C, Q)
+            ci, pi = box_pairs(lo, hi, Q)
             Qs, cis, pis, off = [Q], [ci], [pi], Q.count
         for o in nearby:
             if per_obstacle or not isinstance(o, DenseObstacle):

@@ -191,11 +191,15 @@ def _envelopes(lo: np.ndarray, hi: np.ndarray):
 
 def candidate_pairs(C: ContactSegments, Q: Parallelograms) -> tuple[np.ndarray, np.ndarray]:
     """(contact, parallelogram) pairs whose bounding boxes meet (locality, §6), by contact."""
-    if C.count == 0 or Q.count == 0:
+    return box_pairs(np.minimum(C.a, C.b), np.maximum(C.a, C.b), Q)
+
+
+def box_pairs(lo: np.ndarray, hi: np.ndarray, Q: Parallelograms) -> tuple[np.ndarray, np.ndarray]:
+    """``candidate_pairs`` of the contacts whose boxes are ``[lo, hi]`` (rows), for callers that have them."""
+    if len(lo) == 0 or Q.count == 0:
         z = np.zeros(0, dtype=int)
         return z, z
-    lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
-    if compiled.ready(5e-5 + 2e-6 * (C.count + Q.count)):  # shapely's cost, measured (2.2 us a box)
+    if compiled.ready(5e-5 + 2e-6 * (len(lo) + Q.count)):  # shapely's cost, measured (2.2 us a box)
         return compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(Q.lo, dtype=float),
                                             np.ascontiguousarray(Q.hi, dtype=float))
     return _box_pairs_shapely(lo, hi, Q.lo, Q.hi)
