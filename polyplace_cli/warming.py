@@ -15,7 +15,7 @@ from __future__ import annotations
 import os
 import threading
 
-__all__ = ["THREAD_NAME", "start"]
+__all__ = ["THREAD_NAME", "join_all", "start"]
 
 #: the name of the threads compiling kernels
 THREAD_NAME = "polyplace-kernels"
@@ -36,11 +36,12 @@ def start(target) -> threading.Thread:
     return t
 
 
-def _before_fork() -> None:
+def join_all() -> None:
+    """Wait for every thread of this process compiling kernels (but the calling one)."""
     for t in threading.enumerate():
         if t.name == THREAD_NAME and t is not threading.current_thread():
             t.join()
 
 
 if hasattr(os, "register_at_fork"):
-    os.register_at_fork(before=_before_fork)
+    os.register_at_fork(before=join_all)

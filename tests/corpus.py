@@ -635,6 +635,11 @@ def run_cli(args: list[str], timeout: float, mem_mb: int = 3072, cwd: Path | Non
 
     The child is reaped with ``os.wait4`` so its own peak RSS is measured, not the largest of all
     children so far.
+
+    The clock starts after this process's own kernel compilations end: the fork waits for them
+    (``warming``'s at-fork hook, which ``subprocess`` runs for a ``preexec_fn``), so a compile
+    started by an earlier in-process test was counted as the child's time. Regression (CI,
+    2026-12-23, a cold numba cache): an 8 s nest reported 7.9 s and was timed at 16.3 s.
     """
     import os
     import signal
@@ -648,6 +653,9 @@ def run_cli(args: list[str], timeout: float, mem_mb: int = 3072, cwd: Path | Non
     rss_file.close()
     env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "POLYPLACE_STRICT": "1", **(env or {}),
            "POLYPLACE_MAXRSS_FILE": rss_file.name}
+    from polyplace_cli import warming
+
+    warming.join_all()
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         t0 = time.monotonic()
         argv = [sys.executable, "-c", _REAPER] + polyplace_argv() + list(args)

@@ -193,10 +193,9 @@ def test_the_time_limit_is_honoured(tmp_path):
     """A generous bound here (the machine is shared); benchmarks/bench_robustness measures it precisely."""
     limit = 8.0  # past the constructive pass (about 6 s for shirts here), so the search runs too
     sheet, *parts = _instance(tmp_path)
-    t0 = time.monotonic()
     run = corpus.run_cli(["nest", sheet, *parts, "--time-limit", str(limit), "--out", str(tmp_path / "o"),
                           "--json"], timeout=120, env={"POLYPLACE_STRICT": "0"})
-    wall = time.monotonic() - t0
+    wall = run.seconds  # from the spawn to the exit (not this process's own compiles: run_cli)
     assert run.returncode in (0, 1), run.stderr
     summary = json.loads(run.stdout)
     # the run's clock starts with its process (cli/_clock): Python's start and the imports count;
@@ -204,6 +203,19 @@ def test_the_time_limit_is_honoured(tmp_path):
     assert summary["seconds"] <= limit + max(1.0, 0.05 * limit), summary["seconds"]
     assert wall <= limit + max(1.0, 0.05 * limit) + 1.0, wall
     assert summary["evaluations"] > 0
+
+
+def test_the_childs_time_is_not_this_processs_compile():
+    """Regression (CI, 2026-12-23): the fork of a timed child waits for this process's kernel
+    threads (warming's at-fork hook), and a compile started by an earlier in-process test made
+    an 8 s nest be timed at 16.3 s. run_cli starts its clock after them."""
+    from polyplace_cli import warming
+
+    compiling = warming.start(lambda: time.sleep(3.0))
+    run = corpus.run_cli(["--version"], timeout=60)
+    assert run.returncode == 0, run.stderr
+    assert not compiling.is_alive()
+    assert run.seconds < 3.0, run.seconds
 
 
 def test_the_time_limit_holds_while_the_kernels_compile(tmp_path):
