@@ -13,7 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from polyplace_cli.geometry import Shape
-from polyplace_cli.solver import compiled, intervals
+from polyplace_cli.solver import compiled, intervals, obstacle_pairs
 from polyplace_cli.solver.contacts import contact_segments, obstacle_edges, part_edges
 from polyplace_cli.solver.types import ObstacleSet
 
@@ -85,8 +85,8 @@ def _brute_pairs(clo, chi, qlo, qhi):
 @settings(max_examples=80, deadline=None)
 @given(st.integers(0, 40), st.integers(0, 120), st.booleans(), st.integers(0, 2**32 - 1))
 def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
-    # the kernel and shapely's tree (whose answer is put in the kernel's order) against all pairs
-    # compared: integer boxes touch along sides and corners, points and segments among them, and
+    # the kernel, shapely's tree (whose answer is put in the kernel's order) and the obstacles' numpy
+    # pairs (before the kernel is ready) against all pairs compared: integer boxes touch along sides and corners, points and segments among them, and
     # a tenth are as long as a container's edges (the kernel compares those with every box)
     rng = np.random.default_rng(seed)
 
@@ -103,5 +103,6 @@ def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
     clo, chi = boxes(n)
     qlo, qhi = boxes(m)
     want = _brute_pairs(clo, chi, qlo, qhi)
-    for got in (compiled.kernels().box_pairs(clo, chi, qlo, qhi), intervals._box_pairs_shapely(clo, chi, qlo, qhi)):
+    for got in (compiled.kernels().box_pairs(clo, chi, qlo, qhi), intervals._box_pairs_shapely(clo, chi, qlo, qhi),
+                obstacle_pairs.brute_pairs(clo, chi, qlo, qhi)):
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])

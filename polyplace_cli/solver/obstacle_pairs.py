@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
+from . import compiled
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, contact_segments
 from .intervals import Parallelograms, parallelograms
 
@@ -71,6 +72,21 @@ def _edge_arrays(e: ObstacleEdges) -> tuple:
     return (e.start, e.end, e.prev, e.ring, e.index, e.start_index, e.end_index)
 
 
+def brute_pairs(lo, hi, qlo, qhi) -> tuple[np.ndarray, np.ndarray]:
+    """Every (i, q) whose closed boxes [lo_i, hi_i] and [qlo_q, qhi_q] meet, by i then q, every pair
+    compared (``BRUTE_PAIRS`` at a time): what the kernel's ``box_pairs`` answers, until it is ready."""
+    step = max(1, BRUTE_PAIRS // max(1, len(qlo)))
+    cis, pis = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
+    for s in range(0, len(lo), step):
+        l, h = lo[s:s + step], hi[s:s + step]
+        meet = ((qlo[None, :, 0] <= h[:, None, 0]) & (qhi[None, :, 0] >= l[:, None, 0])
+                & (qlo[None, :, 1] <= h[:, None, 1]) & (qhi[None, :, 1] >= l[:, None, 1]))
+        ci, pi = np.nonzero(meet)
+        cis.append(ci + s)
+        pis.append(pi)
+    return np.concatenate(cis), np.concatenate(pis)
+
+
 @dataclass(eq=False)
 class DenseObstacle:
     """One obstacle as seen by one part at one angle, every parallelogram made up front."""
@@ -97,17 +113,15 @@ class DenseObstacle:
             return _Z, _Z, q
         if q.count <= TREE_FROM:
             # few parallelograms: compare them with the segments all at once, no tree to build
-            # nor to keep (most obstacles are asked a few times, by the parts placed next to them)
-            step = max(1, BRUTE_PAIRS // q.count)
-            cis, pis = [], []
-            for s in range(0, len(lo), step):
-                l, h = lo[s:s + step], hi[s:s + step]
-                meet = ((q.lo[None, :, 0] <= h[:, None, 0]) & (q.hi[None, :, 0] >= l[:, None, 0])
-                        & (q.lo[None, :, 1] <= h[:, None, 1]) & (q.hi[None, :, 1] >= l[:, None, 1]))
-                ci, pi = np.nonzero(meet)
-                cis.append(ci + s)
-                pis.append(pi)
-            return np.concatenate(cis), np.concatenate(pis), q
+            # nor to keep (most obstacles are asked a few times, by the parts placed next to them);
+            # compiled, 3-7 % of the constructive pass less than numpy's (shapes0/1, fu, mao,
+            # shirts, albano, alternating processes), the same pairs in the same order
+            if compiled.ready(4e-5 + 1e-8 * len(lo) * q.count):  # numpy's cost, measured
+                ci, pi = compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(q.lo, dtype=float),
+                                                      np.ascontiguousarray(q.hi, dtype=float))
+                return ci, pi, q
+            ci, pi = brute_pairs(lo, hi, q.lo, q.hi)
+            return ci, pi, q
         if self._tree is None:
             self._tree = shapely.STRtree(_boxes(self.para.lo, self.para.hi))
         ci, pi = self._tree.query(_boxes(lo, hi))
