@@ -31,6 +31,11 @@ def kernels():
 def _both(part: Shape, angle: float, container: Shape, placed, tol: float = 1e-6):
     P = part_edges(part, angle, tol)
     E = obstacle_edges(ObstacleSet(container, tuple(placed), True), tol)
+    # the parallelograms of every pair, and of a selection of pairs, by the kernel and by numpy
+    j, k = np.repeat(np.arange(P.count), E.count), np.tile(np.arange(E.count), P.count)
+    for sel in (slice(None), slice(1, None, 3)):
+        assert intervals.same_parallelograms(intervals._parallelograms_compiled(P, E, tol, j[sel], k[sel]),
+                                             intervals._parallelograms_numpy(P, E, tol, j[sel], k[sel]))
     C, Q = contact_segments(P, E), intervals.parallelograms(P, E, tol)
     ci, pi = intervals.candidate_pairs(C, Q)
     return (intervals._free_intervals_numpy(C, Q, tol, ci, pi),

@@ -1,12 +1,15 @@
-"""The compiled loop of intervals.free_intervals: the same operations on the same doubles, in order.
+"""The compiled loops of intervals.py (free_intervals, box_pairs, parallelograms): the same
+operations on the same doubles, in order.
 
-The numpy version is a dozen passes over every (contact, parallelogram) pair
+The numpy free_intervals is a dozen passes over every (contact, parallelogram) pair
 and costs its sixty array calls even for a hundred pairs (0.4-0.7 ms a call,
 a fifth of the constructive pass). This is one pass per stage. Every value is
 computed by the same IEEE operations in the same order (no fast-math), the
 sort is the same stable one, and the output is in the same order, so the two
 agree bit for bit (tests/test_solver_intervals_kernel.py holds them to it):
-which of them answers never changes a layout.
+which of them answers never changes a layout. The parallelograms of a pair of
+edge lists were some forty array calls over every edge pair too (9-11 % of
+the constructive pass on mao and fu, 3-4 % compiled).
 """
 
 from __future__ import annotations
@@ -266,3 +269,85 @@ def box_pairs(clo, chi, qlo, qhi):
             out_q[r + i] = got[i]
         r += k
     return out_c[:r].copy(), out_q[:r].copy()
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def _edge_columns(start, end):
+    """intervals._edge_columns: per edge, direction and unit left normal, (m, 4)."""
+    m = len(start)
+    out = np.empty((m, 4))
+    for i in range(m):
+        dx = end[i, 0] - start[i, 0]
+        dy = end[i, 1] - start[i, 1]
+        ln = np.hypot(dx, dy)
+        out[i, 0] = dx
+        out[i, 1] = dy
+        out[i, 2] = -dy / ln
+        out[i, 3] = dx / ln
+    return out
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _lesser(v):
+    """np.minimum(v, 0.0) (a NaN stays)."""
+    return v if (v < 0.0 or v != v) else 0.0
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _greater(v):
+    """np.maximum(v, 0.0) (a NaN stays)."""
+    return v if (v > 0.0 or v != v) else 0.0
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
+def parallelograms(ps, pe, es, ee, tol, j_sel, k_sel):
+    """intervals.parallelograms of the pairs (j_sel, k_sel) of part edges ps->pe and obstacle edges
+    es->ee: (j, k, a, b, lo, hi) of the kept pairs, in their order. Two passes: which pairs are
+    kept, then their rows (the arrays are made to size, as the cache counts their bytes)."""
+    P = _edge_columns(ps, pe)
+    E = _edge_columns(es, ee)
+    n = len(j_sel)
+    kept = np.empty(n, np.int64)
+    p = 0
+    for i in range(n):
+        j, k = j_sel[i], k_sel[i]
+        s_e = E[k, 2] * P[j, 0] + E[k, 3] * P[j, 1]
+        t_d = P[j, 2] * E[k, 0] + P[j, 3] * E[k, 1]
+        if abs(s_e) > 2 * tol and abs(t_d) > 2 * tol:
+            kept[p] = i
+            p += 1
+    jj = np.empty(p, j_sel.dtype)
+    kk = np.empty(p, k_sel.dtype)
+    a = np.empty((p, 4, 2))
+    b = np.empty((p, 4))
+    lo = np.empty((p, 2))
+    hi = np.empty((p, 2))
+    for r in range(p):
+        j, k = j_sel[kept[r]], k_sel[kept[r]]
+        dx, dy, ndx, ndy = P[j, 0], P[j, 1], P[j, 2], P[j, 3]
+        ex, ey, nex, ney = E[k, 0], E[k, 1], E[k, 2], E[k, 3]
+        s_e = nex * dx + ney * dy
+        t_d = ndx * ex + ndy * ey
+        sig = 1.0 if s_e > 0 else -1.0
+        tau = 1.0 if t_d > 0 else -1.0
+        ox = es[k, 0] - ps[j, 0]
+        oy = es[k, 1] - ps[j, 1]
+        c0 = nex * -ox + ney * -oy
+        c1 = ndx * ox + ndy * oy
+        a0x, a0y = sig * nex, sig * ney
+        a[r, 0, 0], a[r, 0, 1] = a0x, a0y
+        a[r, 1, 0], a[r, 1, 1] = -a0x, -a0y
+        b[r, 0] = -tol - sig * c0
+        b[r, 1] = -tol + sig * (c0 + s_e)
+        a2x, a2y = -tau * ndx, -tau * ndy
+        a[r, 2, 0], a[r, 2, 1] = a2x, a2y
+        a[r, 3, 0], a[r, 3, 1] = -a2x, -a2y
+        b[r, 2] = -tol - tau * c1
+        b[r, 3] = -tol + tau * (c1 + t_d)
+        lo[r, 0] = ox + _lesser(ex) - _greater(dx)
+        hi[r, 0] = ox + _greater(ex) - _lesser(dx)
+        lo[r, 1] = oy + _lesser(ey) - _greater(dy)
+        hi[r, 1] = oy + _greater(ey) - _lesser(dy)
+        jj[r] = j
+        kk[r] = k
+    return jj, kk, a, b, lo, hi

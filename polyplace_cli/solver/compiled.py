@@ -1,8 +1,8 @@
 """The solver's compiled kernels (numba): used once ready, imported and compiled in a thread.
 
-Three loops of the solver are compiled: the first stage of the feasibility test
-(meets.py), and the free intervals of contacts and the pairs of boxes they are
-made of (intervals.py). Each has its
+Four loops of the solver are compiled: the first stage of the feasibility test
+(meets.py), and the forbidden parallelograms of edge pairs, the free intervals
+of contacts and the pairs of boxes they are made of (intervals.py). Each has its
 numpy or shapely version beside it, which answers until the kernels are
 ready and stays the reference the tests hold them to.
 
@@ -43,6 +43,7 @@ class _Kernels:
         self.meets_any = _meets_kernel.meets_any
         self.free_intervals = _intervals_kernel.free_intervals
         self.box_pairs = _intervals_kernel.box_pairs
+        self.parallelograms = _intervals_kernel.parallelograms
 
 
 _KERNELS: _Kernels | None = None

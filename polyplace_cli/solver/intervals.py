@@ -16,6 +16,7 @@ sweep, vectorized over every contact at once.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -74,6 +75,19 @@ def parallelograms(P: PartEdges, E: ObstacleEdges, tol: float, j_sel=None, k_sel
     if j_sel is None:
         j_sel = np.repeat(np.arange(P.count), E.count)
         k_sel = np.tile(np.arange(E.count), P.count)
+    if compiled.ready(1e-4 + 1.5e-7 * len(j_sel)):  # numpy's cost, measured (mao, fu; 9,000 pairs 2.4 ms)
+        return _parallelograms_compiled(P, E, tol, j_sel, k_sel)
+    return _parallelograms_numpy(P, E, tol, j_sel, k_sel)
+
+
+def _parallelograms_compiled(P: PartEdges, E: ObstacleEdges, tol: float, j_sel, k_sel) -> Parallelograms:
+    f = functools.partial(np.ascontiguousarray, dtype=float)
+    i = functools.partial(np.ascontiguousarray, dtype=np.int64)
+    return Parallelograms(*compiled.kernels().parallelograms(f(P.start), f(P.end), f(E.start), f(E.end), float(tol),
+                                                             i(j_sel), i(k_sel)))
+
+
+def _parallelograms_numpy(P: PartEdges, E: ObstacleEdges, tol: float, j_sel, k_sel) -> Parallelograms:
     pdx, pdy, pnx, pny = _edge_columns(P.start, P.end)
     edx, edy, enx, eny = _edge_columns(E.start, E.end)
     # per pair, column by column (every value depends on its pair only)
@@ -293,10 +307,23 @@ def self_test() -> bool:
     lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
     ci, pi = _box_pairs_shapely(lo, hi, Q.lo, Q.hi)
     kci, kpi = compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(Q.lo), np.ascontiguousarray(Q.hi))
+    j_all, k_all = np.repeat(np.arange(P.count), E.count), np.tile(np.arange(E.count), P.count)
+    if not same_parallelograms(_parallelograms_compiled(P, E, tol, j_all, k_all),
+                               _parallelograms_numpy(P, E, tol, j_all, k_all)):
+        return False
     a, b = _free_intervals_numpy(C, Q, tol, ci, pi), _free_intervals_compiled(C, Q, tol, ci, pi)
     same = [np.array_equal(getattr(a, f), getattr(b, f)) for f in
             ("contact", "x0", "x1", "end0", "end1", "pair_contact", "pair_parallelogram", "pair_alpha", "pair_beta")]
     return a.count > 0 and all(same) and len(ci) > 0 and np.array_equal(ci, kci) and np.array_equal(pi, kpi)
+
+
+def same_parallelograms(p: Parallelograms, q: Parallelograms) -> bool:
+    """Bit for bit the same rows, signed zeros included (the kernel's and numpy's, for the self-test
+    and the tests)."""
+    def same(x, y):
+        return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+
+    return all(same(getattr(p, f), getattr(q, f)) for f in ("j", "k", "a", "b", "lo", "hi"))
 
 
 def _free_intervals_numpy(C: ContactSegments, Q: Parallelograms, tol: float, ci, pi) -> FreeIntervals:
