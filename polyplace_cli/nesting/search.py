@@ -82,7 +82,11 @@ IDLE_MOVES = 200
 SQUEEZE_SHARE = 0.9
 MOVE_COST = 0.01
 #: the squeeze's first (and largest) share of the length, and its least
-SQUEEZE_START = 0.005  # 0.02 until run 9: 7 attempts in 30 s on shirts, each about 4 s
+#: (0.02 until run 9: 7 attempts in 30 s on shirts, each about 4 s; 0.005 until run 47: at 900,000
+#: evaluations, seeds 0-3, 0.002 moved shapes1 off its 56-long rows at three seeds of four, 71.55 %
+#: -> 73.15 % on average, and shapes0 65.81 % -> 66.69 %, the two strips below 0.97 of sparrow;
+#: over the 12 non-jigsaw strips +0.11 points on average, 25 up, 20 down, marques -0.59, jakobs1 -0.56)
+SQUEEZE_START = 0.002
 SQUEEZE_LEAST = 0.0005
 #: failed attempts at one squeezed length before the squeeze starts again from the best, smaller;
 #: and the spread (half-normal, a share of the pool) of the failed layout the next attempt starts from
