@@ -91,7 +91,8 @@ def _brute_pairs(clo, chi, qlo, qhi):
 @given(st.integers(0, 40), st.integers(0, 120), st.booleans(), st.integers(0, 2**32 - 1))
 def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
     # the kernel, shapely's tree (whose answer is put in the kernel's order) and the obstacles' numpy
-    # pairs (before the kernel is ready) against all pairs compared: integer boxes touch along sides and corners, points and segments among them, and
+    # pairs (before the kernel is ready) against all pairs compared: integer boxes touch along sides
+    # and corners, points and segments among them, and
     # a tenth are as long as a container's edges (the kernel compares those with every box)
     rng = np.random.default_rng(seed)
 

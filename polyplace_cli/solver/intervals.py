@@ -80,11 +80,13 @@ def parallelograms(P: PartEdges, E: ObstacleEdges, tol: float, j_sel=None, k_sel
     return _parallelograms_numpy(P, E, tol, j_sel, k_sel)
 
 
+_floats = functools.partial(np.ascontiguousarray, dtype=float)
+_ints = functools.partial(np.ascontiguousarray, dtype=np.int64)
+
+
 def _parallelograms_compiled(P: PartEdges, E: ObstacleEdges, tol: float, j_sel, k_sel) -> Parallelograms:
-    f = functools.partial(np.ascontiguousarray, dtype=float)
-    i = functools.partial(np.ascontiguousarray, dtype=np.int64)
-    return Parallelograms(*compiled.kernels().parallelograms(f(P.start), f(P.end), f(E.start), f(E.end), float(tol),
-                                                             i(j_sel), i(k_sel)))
+    return Parallelograms(*compiled.kernels().parallelograms(_floats(P.start), _floats(P.end), _floats(E.start),
+                                                             _floats(E.end), float(tol), _ints(j_sel), _ints(k_sel)))
 
 
 def _parallelograms_numpy(P: PartEdges, E: ObstacleEdges, tol: float, j_sel, k_sel) -> Parallelograms:
