@@ -1,8 +1,9 @@
 """The solver's compiled kernels (numba): used once ready, imported and compiled in a thread.
 
-Four loops of the solver are compiled: the first stage of the feasibility test
-(meets.py), and the forbidden parallelograms of edge pairs, the free intervals
-of contacts and the pairs of boxes they are made of (intervals.py). Each has its
+Five loops of the solver are compiled: the first stage of the feasibility test
+(meets.py), the contacts of a part with obstacle edges (contacts.py), and the
+forbidden parallelograms of edge pairs, the free intervals of contacts and the
+pairs of boxes they are made of (intervals.py). Each has its
 numpy or shapely version beside it, which answers until the kernels are
 ready and stays the reference the tests hold them to.
 
@@ -38,9 +39,10 @@ _done = 0.0  # estimated seconds of work done the slow way so far
 
 class _Kernels:
     def __init__(self):
-        from . import _intervals_kernel, _meets_kernel
+        from . import _contacts_kernel, _intervals_kernel, _meets_kernel
 
         self.meets_any = _meets_kernel.meets_any
+        self.contact_segments = _contacts_kernel.contact_segments
         self.free_intervals = _intervals_kernel.free_intervals
         self.box_pairs = _intervals_kernel.box_pairs
         self.parallelograms = _intervals_kernel.parallelograms
@@ -72,9 +74,10 @@ def kernels() -> _Kernels:
 def warm() -> None:
     """Import and compile (or load) the kernels now, in this thread, check them against their
     references on small cases, and mark them ready if they agree."""
+    from .contacts import self_test as contacts_ok
     from .intervals import self_test as intervals_ok
     from .meets import self_test as meets_ok
 
     kernels()
-    if meets_ok() and intervals_ok():
+    if meets_ok() and intervals_ok() and contacts_ok():
         _READY.set()

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import Shape, rotation_matrix
+from . import compiled
 from .types import ObstacleSet
 
 __all__ = ["PartEdges", "ObstacleEdges", "ContactSegments", "part_edges", "obstacle_edges", "contact_segments"]
@@ -31,11 +32,21 @@ _CROSS_SLACK = 1e-9
 #: small part's edges, and they must stay (the corpus case dxf-sheet-1e9).
 _REPEATED = 1e-6
 
+#: what the numpy contact_segments costs, in seconds: a call, and per (part edge, obstacle edge) pair
+COST_FIXED = 1e-4
+COST_PER_PAIR = 1e-7
+
+
+def _roll(a: np.ndarray, k: int) -> np.ndarray:
+    """``np.roll(a, k, axis=0)`` for ``|k| <= len(a)``, in one concatenation (np.roll's own
+    bookkeeping cost more than the copy on a placed part's rings: 1.5 % of shirts' pass)."""
+    return np.concatenate((a[-k:], a[:-k])) if k else a.copy()
+
 
 def _dedupe(ring: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     """Drop repeated consecutive vertices (zero-length edges); also the kept vertices' indices."""
     orig = np.arange(len(ring))
-    keep = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T) > _REPEATED * eps
+    keep = np.hypot(*(_roll(ring, -1) - ring).T) > _REPEATED * eps
     return ring[keep], orig[keep]
 
 
@@ -80,8 +91,8 @@ def part_edges(part: Shape, angle: float, eps: float) -> PartEdges:
             continue
         pts = ring @ R.T
         starts.append(pts)
-        ends.append(np.roll(pts, -1, axis=0))
-        prevs.append(np.roll(pts, 1, axis=0))
+        ends.append(_roll(pts, -1))
+        prevs.append(_roll(pts, 1))
         rings.append(np.full(len(pts), r))
         idx.append(keep_idx)
     if not starts:
@@ -100,9 +111,9 @@ def _ring_edges(ring: np.ndarray, eps: float, reverse: bool):
     if len(ring) < 3:
         return None
     if not reverse:
-        return ring, np.roll(ring, -1, axis=0), np.roll(ring, 1, axis=0), orig, orig, np.roll(orig, -1)
+        return ring, _roll(ring, -1), _roll(ring, 1), orig, orig, _roll(orig, -1)
     # reversed traversal: edge i (v_i -> v_{i+1}) is walked v_{i+1} -> v_i
-    return np.roll(ring, -1, axis=0), ring, np.roll(ring, -2, axis=0), orig, np.roll(orig, -1), orig
+    return _roll(ring, -1), ring, _roll(ring, -2), orig, _roll(orig, -1), orig
 
 
 #: per placed shape (by identity, while it lives): its oriented ring edges
@@ -189,11 +200,30 @@ class ContactSegments:
 
 
 def contact_segments(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
-    """Every contact that can bound the free space, with its contact segment."""
+    """Every contact that can bound the free space, with its contact segment.
+
+    Answered by the compiled kernel once it is ready (compiled.py), bit for bit the same as by
+    numpy."""
     if P.count == 0 or E.count == 0:
         z = np.zeros((0, 2))
         zi = np.zeros(0, dtype=int)
         return ContactSegments(z, z, zi, zi, zi)
+    if compiled.ready(COST_FIXED + COST_PER_PAIR * P.count * E.count):
+        return _contact_segments_compiled(P, E)
+    return _contact_segments_numpy(P, E)
+
+
+def _floats(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=float)
+
+
+def _contact_segments_compiled(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
+    return ContactSegments(*compiled.kernels().contact_segments(
+        _floats(P.start), _floats(P.end), _floats(P.prev), _floats(E.start), _floats(E.end), _floats(E.prev),
+        _CROSS_SLACK))
+
+
+def _contact_segments_numpy(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
     p_in = P.start - P.prev  # incoming direction at part vertex j
     p_out = P.end - P.start  # outgoing direction = part edge j
     e_dir = E.end - E.start  # obstacle edge k
@@ -231,3 +261,22 @@ def contact_segments(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
         np.concatenate([j_ve, j_ev]),
         np.concatenate([k_ve, k_ev]),
     )
+
+
+def same_contacts(c: ContactSegments, d: ContactSegments) -> bool:
+    """Bit for bit the same contacts in the same order, signed zeros included (the kernel's and
+    numpy's, for the self-test and the tests)."""
+    return all(x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
+               for x, y in ((getattr(c, f), getattr(d, f)) for f in ("a", "b", "kind", "pj", "ek")))
+
+
+def self_test() -> bool:
+    """Does the compiled kernel answer a small case (an L among squares, with a hole) as numpy
+    does, bit for bit?"""
+    tol = 1e-6
+    part = Shape(np.array([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], dtype=float))
+    framed = Shape(Shape.rectangle(3, 0.5, 5, 3.5).outer, (Shape.rectangle(3.75, 1.5, 4.25, 2.5).outer,))
+    obstacles = ObstacleSet(Shape.rectangle(0, 0, 6, 4), (Shape.rectangle(2, 0, 3, 1.5), framed), True)
+    P, E = part_edges(part, 0.3, tol), obstacle_edges(obstacles, tol)
+    a = _contact_segments_numpy(P, E)
+    return a.count > 0 and (a.kind == 1).any() and same_contacts(a, _contact_segments_compiled(P, E))
