@@ -93,7 +93,8 @@ def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
     # the kernel, shapely's tree (whose answer is put in the kernel's order) and the obstacles' numpy
     # pairs (before the kernel is ready) against all pairs compared: integer boxes touch along sides
     # and corners, points and segments among them, and
-    # a tenth are as long as a container's edges (the kernel compares those with every box)
+    # a tenth are as long as a container's edges or as tall as its sides (the kernel compares those
+    # with every box, not through its grid)
     rng = np.random.default_rng(seed)
 
     def boxes(k):
@@ -104,6 +105,7 @@ def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
             lo = rng.uniform(-5, 15, (k, 2))
             size = rng.exponential(1.5, (k, 2)) * (rng.random((k, 2)) > 0.1)
         size[rng.random(k) < 0.1, 0] = 40.0
+        size[rng.random(k) < 0.1, 1] = 30.0
         return lo, lo + size
 
     clo, chi = boxes(n)

@@ -212,46 +212,111 @@ def _side_ratio(code, al0, al2, be0, be1, be2, be3):
     return be3[row] / -al2[row]
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _cell(x, x0, inv, n):
+    """The grid column (or row) of coordinate ``x``: monotone in ``x``, clamped to [0, n)."""
+    t = (x - x0) * inv
+    if not t >= 0.0:  # NaN too: such a box meets nothing, wherever it is filed
+        return 0
+    if t >= n - 1:
+        return n - 1
+    return int(t)
+
+
+@numba.njit(cache=True, nogil=True)
+def _grid_size(lo, hi, w, h, m):
+    """Cells about the median box in size, at most ``4 m`` of them: (columns, rows, x0, y0, 1/width, 1/height)."""
+    if len(lo) == 0:
+        return 1, 1, 0.0, 0.0, 0.0, 0.0
+    x0, y0, x1, y1 = np.inf, np.inf, -np.inf, -np.inf
+    for q in range(len(lo)):
+        x0 = min(x0, lo[q, 0])
+        y0 = min(y0, lo[q, 1])
+        x1 = max(x1, hi[q, 0])
+        y1 = max(y1, hi[q, 1])
+    sx, sy = np.median(w), np.median(h)
+    nx = 1.0
+    ny = 1.0
+    if x1 - x0 > 0 and np.isfinite(x1 - x0):
+        nx = (x1 - x0) / sx if sx > 0 else np.sqrt(m)
+    if y1 - y0 > 0 and np.isfinite(y1 - y0):
+        ny = (y1 - y0) / sy if sy > 0 else np.sqrt(m)
+    nx, ny = max(1.0, min(nx, 4.0 * m)), max(1.0, min(ny, 4.0 * m))
+    if nx * ny > 4.0 * m:
+        f = np.sqrt(nx * ny / (4.0 * m))
+        nx, ny = max(1.0, nx / f), max(1.0, ny / f)
+    gx, gy = int(nx), int(ny)
+    ix = gx / (x1 - x0) if gx > 1 else 0.0
+    iy = gy / (y1 - y0) if gy > 1 else 0.0
+    return gx, gy, x0, y0, ix, iy
+
+
 @numba.njit(cache=True, nogil=True)
 def box_pairs(clo, chi, qlo, qhi):
     """intervals.box_pairs: every (c, q) whose closed boxes [clo, chi] and
     [qlo, qhi] meet, ordered by c, then q (as the numpy version orders shapely's answer).
 
-    The boxes of q sorted by their low x; a box c meets those whose low x lies in
-    [clo.x - w, chi.x], with w the widest of them, and is compared with every box wider than
-    four times the median (a container's long edges) directly."""
+    The boxes of q are filed in a grid of cells about the median box's size, each in every cell
+    it meets; a box c is compared with the boxes of the cells it meets (once each), and with
+    every box wider or taller than four times the median (a container's long edges) directly.
+    Cells are found by a monotone function of the coordinates, so two boxes that share a point
+    share the cell of that point: the comparisons are the closed ones of every pair, and the
+    answer is every pair's (tests/test_solver_intervals_kernel.py holds it to that). An x-window
+    alone compared ten to fifteen boxes per pair found on a strip's full height."""
     n, m = len(clo), len(qlo)
     if n == 0 or m == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
     w = qhi[:, 0] - qlo[:, 0]
-    cut = 4.0 * np.median(w)
-    wide = np.flatnonzero(w > cut)
-    narrow = np.flatnonzero(w <= cut)
-    order = narrow[np.argsort(qlo[narrow, 0], kind="mergesort")]
-    xs = qlo[order, 0]
-    reach = 0.0
-    for k in narrow:
-        reach = max(reach, w[k])
-    # hi = lo + w holds only up to rounding: the window reaches a little further (its extra
-    # boxes are compared like the others)
-    reach += 1e-9 * reach
+    h = qhi[:, 1] - qlo[:, 1]
+    cut_w = 4.0 * np.median(w)
+    cut_h = 4.0 * np.median(h)
+    is_wide = (w > cut_w) | (h > cut_h)
+    wide = np.flatnonzero(is_wide)
+    narrow = np.flatnonzero(~is_wide)
+    gx, gy, x0, y0, ix, iy = _grid_size(qlo[narrow], qhi[narrow], w[narrow], h[narrow], max(1, len(narrow)))
+    # the grid as lists of boxes per cell (counts, offsets, entries)
+    count = np.zeros(gx * gy + 1, np.int64)
+    for q in narrow:
+        a0, a1 = _cell(qlo[q, 0], x0, ix, gx), _cell(qhi[q, 0], x0, ix, gx)
+        b0, b1 = _cell(qlo[q, 1], y0, iy, gy), _cell(qhi[q, 1], y0, iy, gy)
+        for a in range(a0, a1 + 1):
+            for b in range(b0, b1 + 1):
+                count[a * gy + b + 1] += 1
+    for i in range(gx * gy):
+        count[i + 1] += count[i]
+    fill = count[:-1].copy()
+    entries = np.empty(count[-1], np.int64)
+    for q in narrow:
+        a0, a1 = _cell(qlo[q, 0], x0, ix, gx), _cell(qhi[q, 0], x0, ix, gx)
+        b0, b1 = _cell(qlo[q, 1], y0, iy, gy), _cell(qhi[q, 1], y0, iy, gy)
+        for a in range(a0, a1 + 1):
+            for b in range(b0, b1 + 1):
+                entries[fill[a * gy + b]] = q
+                fill[a * gy + b] += 1
+
     cap = max(16, 4 * (n + m))
     out_c = np.empty(cap, np.int64)
     out_q = np.empty(cap, np.int64)
     buf = np.empty(m, np.int64)
+    seen = np.full(m, -1, np.int64)
     r = 0
     for c in range(n):
-        x0, y0, x1, y1 = clo[c, 0], clo[c, 1], chi[c, 0], chi[c, 1]
-        start = x0 - reach
-        start -= 1e-12 * abs(start)
+        cx0, cy0, cx1, cy1 = clo[c, 0], clo[c, 1], chi[c, 0], chi[c, 1]
         k = 0
-        for j in range(np.searchsorted(xs, start, side="left"), np.searchsorted(xs, x1, side="right")):
-            q = order[j]
-            if qhi[q, 0] >= x0 and qlo[q, 1] <= y1 and qhi[q, 1] >= y0:
-                buf[k] = q
-                k += 1
+        a0, a1 = _cell(cx0, x0, ix, gx), _cell(cx1, x0, ix, gx)
+        b0, b1 = _cell(cy0, y0, iy, gy), _cell(cy1, y0, iy, gy)
+        for a in range(a0, a1 + 1):
+            for b in range(b0, b1 + 1):
+                for e in range(count[a * gy + b], count[a * gy + b + 1]):
+                    q = entries[e]
+                    if seen[q] == c:
+                        continue
+                    seen[q] = c
+                    if qlo[q, 0] <= cx1 and qhi[q, 0] >= cx0 and qlo[q, 1] <= cy1 and qhi[q, 1] >= cy0:
+                        buf[k] = q
+                        k += 1
         for q in wide:
-            if qlo[q, 0] <= x1 and qhi[q, 0] >= x0 and qlo[q, 1] <= y1 and qhi[q, 1] >= y0:
+            if qlo[q, 0] <= cx1 and qhi[q, 0] >= cx0 and qlo[q, 1] <= cy1 and qhi[q, 1] >= cy0:
                 buf[k] = q
                 k += 1
         if k == 0:
