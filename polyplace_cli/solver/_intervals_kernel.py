@@ -328,10 +328,19 @@ def box_pairs(clo, chi, qlo, qhi):
             grown_c[:r] = out_c[:r]
             grown_q[:r] = out_q[:r]
             out_c, out_q = grown_c, grown_q
-        got = np.sort(buf[:k])
+        if k <= 64:  # a few dozen, in runs already sorted (each cell's): in place, no allocation
+            for i in range(1, k):
+                v = buf[i]
+                j = i - 1
+                while j >= 0 and buf[j] > v:
+                    buf[j + 1] = buf[j]
+                    j -= 1
+                buf[j + 1] = v
+        else:
+            buf[:k] = np.sort(buf[:k])
         for i in range(k):
             out_c[r + i] = c
-            out_q[r + i] = got[i]
+            out_q[r + i] = buf[i]
         r += k
     return out_c[:r].copy(), out_q[:r].copy()
 
