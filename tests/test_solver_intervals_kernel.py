@@ -114,3 +114,23 @@ def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
     for got in (compiled.kernels().box_pairs(clo, chi, qlo, qhi), intervals._box_pairs_shapely(clo, chi, qlo, qhi),
                 obstacle_pairs.brute_pairs(clo, chi, qlo, qhi)):
         assert np.array_equal(got[0], want[0]) and np.array_equal(got[1], want[1])
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.integers(0, 400), st.integers(1, 12), st.integers(0, 2**32 - 1))
+def test_the_kernels_order_by_contact_then_key_is_two_stable_sorts(n, n_c, seed):
+    # the free intervals' sweep takes the blocking rows by (contact, λ), ties in row order: the
+    # kernel's counting sort (and in-place sort of each contact's rows, numpy's beyond 64) must be
+    # numpy's two stable sorts, NaN last, on few contacts (groups past 64) and on many ties
+    from polyplace_cli.solver import _intervals_kernel
+
+    rng = np.random.default_rng(seed)
+    contact = rng.integers(0, n_c, n + 5)
+    key = rng.integers(-3, 4, n + 5).astype(float)
+    key[rng.random(n + 5) < 0.05] = np.nan
+    key[rng.random(n + 5) < 0.3] = rng.uniform(-1, 1)
+    sel = np.sort(rng.choice(n + 5, n, replace=False)).astype(np.int64)
+    b1 = sel[np.argsort(key[sel], kind="mergesort")]
+    want = b1[np.argsort(contact[b1], kind="mergesort")]
+    got = _intervals_kernel._by_contact_then(sel, contact, key, n_c)
+    assert np.array_equal(got, want)

@@ -42,6 +42,45 @@ def _restricted(A, B, Qa, Qb, c, p, side):
     return al, Qb[p, side] - aa, Qb[p, side + 1] + aa
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _after(a, b):
+    """Does ``a`` sort after ``b`` in numpy's order (NaN last)?"""
+    return a > b or (a != a and b == b)
+
+
+@numba.njit(cache=True, nogil=True)
+def _by_contact_then(sel, contact, key, n_c):
+    """``sel`` ordered by (contact, key), ties in ``sel``'s order: what two stable sorts (by
+    key, then by contact) give, as numpy's mergesort orders (NaN last). A counting sort by
+    contact, then each contact's few rows by key in place (numpy's stable sort beyond 64)."""
+    n = len(sel)
+    start = np.zeros(n_c + 1, np.int64)
+    for t in range(n):
+        start[contact[sel[t]] + 1] += 1
+    for c in range(n_c):
+        start[c + 1] += start[c]
+    fill = start[:-1].copy()
+    out = np.empty(n, np.int64)
+    for t in range(n):
+        c = contact[sel[t]]
+        out[fill[c]] = sel[t]
+        fill[c] += 1
+    for c in range(n_c):
+        lo, hi = start[c], start[c + 1]
+        if hi - lo <= 64:
+            for i in range(lo + 1, hi):
+                v = out[i]
+                j = i - 1
+                while j >= lo and _after(key[out[j]], key[v]):
+                    out[j + 1] = out[j]
+                    j -= 1
+                out[j + 1] = v
+        else:
+            part = out[lo:hi].copy()
+            out[lo:hi] = part[np.argsort(key[part], kind="mergesort")]
+    return out
+
+
 @numba.njit(cache=True, nogil=True)
 def free_intervals(A, B, Qa, Qb, ci, pi, tol):
     """intervals.free_intervals on contacts ``A + ξ (B - A)`` and parallelograms (Qa, Qb) = (Q.a, Q.b),
@@ -106,10 +145,7 @@ def free_intervals(A, B, Qa, Qb, ci, pi, tol):
         if blocked[k] and not covered[p_ci[k]]:
             bsel[j] = k
             j += 1
-    o1 = np.argsort(lam[bsel], kind="mergesort")
-    b1sel = bsel[o1]
-    o2 = np.argsort(p_ci[b1sel], kind="mergesort")
-    order = b1sel[o2]
+    order = _by_contact_then(bsel, p_ci, lam, n_c)
     c_b = p_ci[order]
     lam_b = lam[order]
     mu_b = np.minimum(mu[order], 1.5)
