@@ -55,3 +55,14 @@ def real_files() -> Path:
 @pytest.fixture
 def instances() -> Path:
     return need_shared(INSTANCES)
+
+
+@pytest.fixture(scope="module")
+def compiled_kernels():
+    """The solver's compiled kernels loaded and checked against their references, for the tests
+    that hold a kernel to its reference and those that must go through it (not through shapely
+    while it compiles)."""
+    from polyplace_cli.solver import compiled
+
+    compiled.warm()
+    assert compiled.ready()

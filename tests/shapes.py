@@ -10,6 +10,15 @@ from hypothesis import strategies as st
 from polyplace_cli.geometry import Shape
 
 
+
+def edge_lists(part: Shape, angle: float, container: Shape, placed, tol: float = 1e-6):
+    """The solver's part edges of ``part`` at ``angle`` and obstacle edges of ``container`` and
+    ``placed`` (part-in-part), as the kernels' tests give them to a kernel and to its reference."""
+    from polyplace_cli.solver.contacts import obstacle_edges, part_edges
+    from polyplace_cli.solver.types import ObstacleSet
+
+    return part_edges(part, angle, tol), obstacle_edges(ObstacleSet(container, tuple(placed), True), tol)
+
 def rect(x0, y0, x1, y1) -> Shape:
     return Shape.rectangle(x0, y0, x1, y1)
 

@@ -18,18 +18,14 @@ from polyplace_cli.solver import compiled, contacts, obstacle_pairs
 from polyplace_cli.solver.contacts import obstacle_edges, part_edges
 from polyplace_cli.solver.types import ObstacleSet
 
-from shapes import comb, frame, integer_polygons, rect, star_polygons
+from shapes import comb, edge_lists, frame, integer_polygons, rect, star_polygons
 
 
-@pytest.fixture(autouse=True, scope="module")
-def kernels():
-    compiled.warm()
-    assert compiled.ready()
+pytestmark = pytest.mark.usefixtures("compiled_kernels")
 
 
 def _assert_same(part: Shape, angle: float, container: Shape, placed, tol: float = 1e-6):
-    P = part_edges(part, angle, tol)
-    E = obstacle_edges(ObstacleSet(container, tuple(placed), True), tol)
+    P, E = edge_lists(part, angle, container, placed, tol)
     want = contacts._contact_segments_numpy(P, E)
     got = contacts._contact_segments_compiled(P, E)
     assert contacts.same_contacts(want, got)
@@ -99,3 +95,21 @@ def test_roll_is_numpys_roll(n, k):
     ints = np.arange(n)
     if abs(k) <= n:
         assert np.array_equal(contacts._roll(ints, k), np.roll(ints, k))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_edges_in_no_polygon_give_more_contacts_than_the_first_buffer(seed):
+    # random edge lists (no polygon's): about m n / 8 contacts, past the kernel's first buffer of
+    # 2 (m + n) rows, which it grows
+    from polyplace_cli.solver.contacts import ObstacleEdges, PartEdges
+
+    rng = np.random.default_rng(seed)
+    m, n = 40, 60
+    pts = rng.uniform(-5, 5, (3, m, 2))
+    P = PartEdges(pts[0], pts[1], pts[2], np.zeros(m, dtype=int), np.arange(m))
+    q = rng.uniform(-5, 5, (3, n, 2))
+    ix = np.arange(n)
+    E = ObstacleEdges(q[0], q[1], q[2], np.zeros(n, dtype=int), ix, ix, ix)
+    want = contacts._contact_segments_numpy(P, E)
+    assert want.count > 2 * (m + n)
+    assert contacts.same_contacts(want, contacts._contact_segments_compiled(P, E))

@@ -14,23 +14,18 @@ from hypothesis import strategies as st
 
 from polyplace_cli.geometry import Shape
 from polyplace_cli.solver import compiled, intervals, obstacle_pairs
-from polyplace_cli.solver.contacts import contact_segments, obstacle_edges, part_edges
-from polyplace_cli.solver.types import ObstacleSet
+from polyplace_cli.solver.contacts import contact_segments
 
-from shapes import comb, frame, integer_polygons, rect, star_polygons
+from shapes import comb, edge_lists, frame, integer_polygons, rect, star_polygons
 
 FIELDS = ("contact", "x0", "x1", "end0", "end1", "pair_contact", "pair_parallelogram", "pair_alpha", "pair_beta")
 
 
-@pytest.fixture(autouse=True, scope="module")
-def kernels():
-    compiled.warm()
-    assert compiled.ready()
+pytestmark = pytest.mark.usefixtures("compiled_kernels")
 
 
 def _both(part: Shape, angle: float, container: Shape, placed, tol: float = 1e-6):
-    P = part_edges(part, angle, tol)
-    E = obstacle_edges(ObstacleSet(container, tuple(placed), True), tol)
+    P, E = edge_lists(part, angle, container, placed, tol)
     # the parallelograms of every pair, and of a selection of pairs, by the kernel and by numpy
     j, k = np.repeat(np.arange(P.count), E.count), np.tile(np.arange(E.count), P.count)
     for sel in (slice(None), slice(1, None, 3)):

@@ -23,11 +23,7 @@ from polyplace_cli.solver.types import ObstacleSet
 from shapes import frame, integer_polygons, rect, star_polygons
 
 
-@pytest.fixture(autouse=True)
-def kernels():
-    """The AllowedRegion tests below go through the kernel, not through shapely while it compiles."""
-    compiled.warm()
-    assert compiled.ready()
+pytestmark = pytest.mark.usefixtures("compiled_kernels")
 
 
 @st.composite

@@ -24,44 +24,41 @@ def _geq0(c, scale, slack):
 
 
 @numba.njit(cache=True, nogil=True, error_model="numpy")
+def _corners(start, end, prev, sign, slack):
+    """Per vertex ``start``: the incoming and outgoing directions, their lengths, and whether the
+    turn between them (its cross product times ``sign``) is convex, by contacts._geq0."""
+    m = len(start)
+    din = np.empty((m, 2))
+    dout = np.empty((m, 2))
+    lin = np.empty(m)
+    lout = np.empty(m)
+    conv = np.empty(m, np.bool_)
+    for j in range(m):
+        din[j, 0] = start[j, 0] - prev[j, 0]
+        din[j, 1] = start[j, 1] - prev[j, 1]
+        dout[j, 0] = end[j, 0] - start[j, 0]
+        dout[j, 1] = end[j, 1] - start[j, 1]
+        lin[j] = np.hypot(din[j, 0], din[j, 1])
+        lout[j] = np.hypot(dout[j, 0], dout[j, 1])
+        c = din[j, 0] * dout[j, 1] - din[j, 1] * dout[j, 0]
+        conv[j] = _geq0(sign * c, lin[j] * lout[j], slack)
+    return din, dout, lin, lout, conv
+
+
+@numba.njit(cache=True, nogil=True, error_model="numpy")
 def contact_segments(ps, pe, pp, es, ee, ep, slack):
     """contacts.contact_segments of part edges (start ps, end pe, previous vertex pp) and obstacle
     edges (es, ee, ep): (a, b, kind, pj, ek), vertex-edge contacts first."""
     m, n = len(ps), len(es)
-    # per edge, as the numpy version's broadcast columns: incoming and outgoing directions, lengths
-    pin = np.empty((m, 2))
-    pout = np.empty((m, 2))
-    lin = np.empty(m)
-    lout = np.empty(m)
-    conv_p = np.empty(m, np.bool_)
-    for j in range(m):
-        pin[j, 0] = ps[j, 0] - pp[j, 0]
-        pin[j, 1] = ps[j, 1] - pp[j, 1]
-        pout[j, 0] = pe[j, 0] - ps[j, 0]
-        pout[j, 1] = pe[j, 1] - ps[j, 1]
-        lin[j] = np.hypot(pin[j, 0], pin[j, 1])
-        lout[j] = np.hypot(pout[j, 0], pout[j, 1])
-        c = pin[j, 0] * pout[j, 1] - pin[j, 1] * pout[j, 0]
-        conv_p[j] = _geq0(c, lin[j] * lout[j], slack)
-    edir = np.empty((n, 2))
-    ein = np.empty((n, 2))
-    ldir = np.empty(n)
-    lein = np.empty(n)
-    conv_e = np.empty(n, np.bool_)
-    for k in range(n):
-        edir[k, 0] = ee[k, 0] - es[k, 0]
-        edir[k, 1] = ee[k, 1] - es[k, 1]
-        ein[k, 0] = es[k, 0] - ep[k, 0]
-        ein[k, 1] = es[k, 1] - ep[k, 1]
-        ldir[k] = np.hypot(edir[k, 0], edir[k, 1])
-        lein[k] = np.hypot(ein[k, 0], ein[k, 1])
-        c = -(ein[k, 0] * edir[k, 1] - ein[k, 1] * edir[k, 0])
-        conv_e[k] = _geq0(c, lein[k] * ldir[k], slack)
+    # per vertex, as the numpy version's broadcast columns: incoming and outgoing directions, lengths
+    pin, pout, lin, lout, conv_p = _corners(ps, pe, pp, 1.0, slack)
+    # the obstacle's material is on the right of its edges: a convex corner of it turns right
+    ein, edir, lein, ldir, conv_e = _corners(es, ee, ep, -1.0, slack)
 
-    cap = max(16, 2 * (m + n))
-    vj = np.empty(cap, np.int64)
-    vk = np.empty(cap, np.int64)
-    nv = 0
+    # the kept pairs (j, k): the vertex-edge ones first, then the edge-vertex ones
+    js = np.empty(max(16, 2 * (m + n)), np.int64)
+    ks = np.empty(len(js), np.int64)
+    t = 0
     for j in range(m):
         if not conv_p[j]:
             continue
@@ -71,17 +68,9 @@ def contact_segments(ps, pe, pp, es, ee, ep, slack):
             if not _geq0(c1, ldir[k] * lout[j], slack):
                 continue
             c2 = pin[j, 0] * edir[k, 1] - pin[j, 1] * edir[k, 0]
-            if not _geq0(c2, lin[j] * ldir[k], slack):
-                continue
-            if nv == len(vj):
-                vj = _grown(vj, nv)
-                vk = _grown(vk, nv)
-            vj[nv] = j
-            vk[nv] = k
-            nv += 1
-    wj = np.empty(cap, np.int64)
-    wk = np.empty(cap, np.int64)
-    nw = 0
+            if _geq0(c2, lin[j] * ldir[k], slack):
+                js, ks, t = _append(js, ks, t, j, k)
+    nv = t
     for j in range(m):
         dx, dy = pout[j, 0], pout[j, 1]
         for k in range(n):
@@ -92,41 +81,36 @@ def contact_segments(ps, pe, pp, es, ee, ep, slack):
             if not _geq0(c3, lout[j] * lein[k], slack):
                 continue
             c4 = -(dx * edir[k, 1] - dy * edir[k, 0])
-            if not _geq0(c4, lout[j] * ldir[k], slack):
-                continue
-            if nw == len(wj):
-                wj = _grown(wj, nw)
-                wk = _grown(wk, nw)
-            wj[nw] = j
-            wk[nw] = k
-            nw += 1
+            if _geq0(c4, lout[j] * ldir[k], slack):
+                js, ks, t = _append(js, ks, t, j, k)
 
-    t = nv + nw
     a = np.empty((t, 2))
     b = np.empty((t, 2))
     kind = np.empty(t, np.int64)
-    pj = np.empty(t, np.int64)
-    ek = np.empty(t, np.int64)
-    for i in range(nv):
-        j, k = vj[i], vk[i]
+    for i in range(t):
+        j, k = js[i], ks[i]
         a[i, 0] = es[k, 0] - ps[j, 0]
         a[i, 1] = es[k, 1] - ps[j, 1]
-        b[i, 0] = ee[k, 0] - ps[j, 0]
-        b[i, 1] = ee[k, 1] - ps[j, 1]
-        kind[i] = 0
-        pj[i] = j
-        ek[i] = k
-    for i in range(nw):
-        j, k = wj[i], wk[i]
-        r = nv + i
-        a[r, 0] = es[k, 0] - ps[j, 0]
-        a[r, 1] = es[k, 1] - ps[j, 1]
-        b[r, 0] = es[k, 0] - pe[j, 0]
-        b[r, 1] = es[k, 1] - pe[j, 1]
-        kind[r] = 1
-        pj[r] = j
-        ek[r] = k
-    return a, b, kind, pj, ek
+        if i < nv:  # part vertex j along obstacle edge k
+            b[i, 0] = ee[k, 0] - ps[j, 0]
+            b[i, 1] = ee[k, 1] - ps[j, 1]
+            kind[i] = 0
+        else:  # obstacle vertex k along part edge j
+            b[i, 0] = es[k, 0] - pe[j, 0]
+            b[i, 1] = es[k, 1] - pe[j, 1]
+            kind[i] = 1
+    return a, b, kind, js[:t].copy(), ks[:t].copy()
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _append(js, ks, t, j, k):
+    """(js, ks) with (j, k) at row t, grown if full, and the new count."""
+    if t == len(js):
+        js = _grown(js, t)
+        ks = _grown(ks, t)
+    js[t] = j
+    ks[t] = k
+    return js, ks, t + 1
 
 
 @numba.njit(cache=True, nogil=True)
