@@ -310,24 +310,24 @@ def box_pairs(clo, chi, qlo, qhi):
     wide = np.flatnonzero(is_wide)
     narrow = np.flatnonzero(~is_wide)
     gx, gy, x0, y0, ix, iy = _grid_size(qlo[narrow], qhi[narrow], w[narrow], h[narrow], max(1, len(narrow)))
-    # the grid as lists of boxes per cell (counts, offsets, entries)
+    # the grid as lists of boxes per cell (counts, offsets, entries); each box's cells found once
+    span = np.empty((len(narrow), 4), np.int64)
     count = np.zeros(gx * gy + 1, np.int64)
-    for q in narrow:
-        a0, a1 = _cell(qlo[q, 0], x0, ix, gx), _cell(qhi[q, 0], x0, ix, gx)
-        b0, b1 = _cell(qlo[q, 1], y0, iy, gy), _cell(qhi[q, 1], y0, iy, gy)
-        for a in range(a0, a1 + 1):
-            for b in range(b0, b1 + 1):
+    for t in range(len(narrow)):
+        q = narrow[t]
+        span[t, 0], span[t, 1] = _cell(qlo[q, 0], x0, ix, gx), _cell(qhi[q, 0], x0, ix, gx)
+        span[t, 2], span[t, 3] = _cell(qlo[q, 1], y0, iy, gy), _cell(qhi[q, 1], y0, iy, gy)
+        for a in range(span[t, 0], span[t, 1] + 1):
+            for b in range(span[t, 2], span[t, 3] + 1):
                 count[a * gy + b + 1] += 1
     for i in range(gx * gy):
         count[i + 1] += count[i]
     fill = count[:-1].copy()
     entries = np.empty(count[-1], np.int64)
-    for q in narrow:
-        a0, a1 = _cell(qlo[q, 0], x0, ix, gx), _cell(qhi[q, 0], x0, ix, gx)
-        b0, b1 = _cell(qlo[q, 1], y0, iy, gy), _cell(qhi[q, 1], y0, iy, gy)
-        for a in range(a0, a1 + 1):
-            for b in range(b0, b1 + 1):
-                entries[fill[a * gy + b]] = q
+    for t in range(len(narrow)):
+        for a in range(span[t, 0], span[t, 1] + 1):
+            for b in range(span[t, 2], span[t, 3] + 1):
+                entries[fill[a * gy + b]] = narrow[t]
                 fill[a * gy + b] += 1
 
     cap = max(16, 4 * (n + m))

@@ -25,9 +25,11 @@ from __future__ import annotations
 
 import threading
 
+import numpy as np
+
 from .. import warming
 
-__all__ = ["ready", "warm", "kernels", "WARM_AFTER"]
+__all__ = ["ready", "warm", "kernels", "floats", "ints", "WARM_AFTER"]
 
 #: seconds of work done the slow way before the kernels are started
 WARM_AFTER = 1.0
@@ -61,6 +63,16 @@ def ready(seconds: float = 0.0) -> bool:
     if _done >= WARM_AFTER and _STARTED.acquire(blocking=False):  # held for good: one thread ever
         warming.start(warm)
     return False
+
+
+def floats(a) -> np.ndarray:
+    """``a`` as a kernel takes it: contiguous doubles (no copy when it already is)."""
+    return np.ascontiguousarray(a, dtype=float)
+
+
+def ints(a) -> np.ndarray:
+    """``a`` as a kernel takes it: contiguous 64-bit integers (no copy when it already is)."""
+    return np.ascontiguousarray(a, dtype=np.int64)
 
 
 def kernels() -> _Kernels:

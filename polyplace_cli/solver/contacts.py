@@ -33,8 +33,9 @@ _CROSS_SLACK = 1e-9
 _REPEATED = 1e-6
 
 #: what the numpy contact_segments costs, in seconds: a call, and per (part edge, obstacle edge) pair
-COST_FIXED = 1e-4
-COST_PER_PAIR = 1e-7
+#: (measured: 45 us for 6 x 20 edges, 140 us for 20 x 400, 3.3 ms for 40 x 2,000)
+COST_FIXED = 4.5e-5
+COST_PER_PAIR = 4e-8
 
 
 def _roll(a: np.ndarray, k: int) -> np.ndarray:
@@ -213,14 +214,10 @@ def contact_segments(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
     return _contact_segments_numpy(P, E)
 
 
-def _floats(a: np.ndarray) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=float)
-
-
 def _contact_segments_compiled(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
-    return ContactSegments(*compiled.kernels().contact_segments(
-        _floats(P.start), _floats(P.end), _floats(P.prev), _floats(E.start), _floats(E.end), _floats(E.prev),
-        _CROSS_SLACK))
+    f = compiled.floats
+    return ContactSegments(*compiled.kernels().contact_segments(f(P.start), f(P.end), f(P.prev), f(E.start), f(E.end),
+                                                                f(E.prev), _CROSS_SLACK))
 
 
 def _contact_segments_numpy(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
@@ -270,13 +267,17 @@ def same_contacts(c: ContactSegments, d: ContactSegments) -> bool:
                for x, y in ((getattr(c, f), getattr(d, f)) for f in ("a", "b", "kind", "pj", "ek")))
 
 
-def self_test() -> bool:
-    """Does the compiled kernel answer a small case (an L among squares, with a hole) as numpy
-    does, bit for bit?"""
-    tol = 1e-6
+def self_test_case(tol: float) -> tuple[PartEdges, ObstacleEdges]:
+    """The kernels' self-tests' small case: an L turned a little, among a square and a frame with a
+    hole in a sheet (contacts of both kinds, parallelograms and free intervals of every sort)."""
     part = Shape(np.array([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], dtype=float))
     framed = Shape(Shape.rectangle(3, 0.5, 5, 3.5).outer, (Shape.rectangle(3.75, 1.5, 4.25, 2.5).outer,))
     obstacles = ObstacleSet(Shape.rectangle(0, 0, 6, 4), (Shape.rectangle(2, 0, 3, 1.5), framed), True)
-    P, E = part_edges(part, 0.3, tol), obstacle_edges(obstacles, tol)
+    return part_edges(part, 0.3, tol), obstacle_edges(obstacles, tol)
+
+
+def self_test() -> bool:
+    """Does the compiled kernel answer the small case as numpy does, bit for bit?"""
+    P, E = self_test_case(1e-6)
     a = _contact_segments_numpy(P, E)
     return a.count > 0 and (a.kind == 1).any() and same_contacts(a, _contact_segments_compiled(P, E))

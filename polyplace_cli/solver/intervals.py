@@ -16,7 +16,6 @@ sweep, vectorized over every contact at once.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,13 +79,10 @@ def parallelograms(P: PartEdges, E: ObstacleEdges, tol: float, j_sel=None, k_sel
     return _parallelograms_numpy(P, E, tol, j_sel, k_sel)
 
 
-_floats = functools.partial(np.ascontiguousarray, dtype=float)
-_ints = functools.partial(np.ascontiguousarray, dtype=np.int64)
-
-
 def _parallelograms_compiled(P: PartEdges, E: ObstacleEdges, tol: float, j_sel, k_sel) -> Parallelograms:
-    return Parallelograms(*compiled.kernels().parallelograms(_floats(P.start), _floats(P.end), _floats(E.start),
-                                                             _floats(E.end), float(tol), _ints(j_sel), _ints(k_sel)))
+    f, i = compiled.floats, compiled.ints
+    return Parallelograms(*compiled.kernels().parallelograms(f(P.start), f(P.end), f(E.start), f(E.end), float(tol),
+                                                             i(j_sel), i(k_sel)))
 
 
 def _parallelograms_numpy(P: PartEdges, E: ObstacleEdges, tol: float, j_sel, k_sel) -> Parallelograms:
@@ -216,8 +212,7 @@ def box_pairs(lo: np.ndarray, hi: np.ndarray, Q: Parallelograms) -> tuple[np.nda
         z = np.zeros(0, dtype=int)
         return z, z
     if compiled.ready(5e-5 + 2e-6 * (len(lo) + Q.count)):  # shapely's cost, measured (2.2 us a box)
-        return compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(Q.lo, dtype=float),
-                                            np.ascontiguousarray(Q.hi, dtype=float))
+        return compiled.kernels().box_pairs(lo, hi, compiled.floats(Q.lo), compiled.floats(Q.hi))
     return _box_pairs_shapely(lo, hi, Q.lo, Q.hi)
 
 
@@ -288,27 +283,22 @@ def free_intervals(C: ContactSegments, Q: Parallelograms, tol: float, ci=None, p
 
 def _free_intervals_compiled(C: ContactSegments, Q: Parallelograms, tol: float, ci, pi) -> FreeIntervals:
     contact, x0, x1, e0, e1, pc, pp, al0, al2, *beta = compiled.kernels().free_intervals(
-        np.ascontiguousarray(C.a, dtype=float), np.ascontiguousarray(C.b, dtype=float),
-        np.ascontiguousarray(Q.a, dtype=float), np.ascontiguousarray(Q.b, dtype=float),
-        np.ascontiguousarray(ci, dtype=np.int64), np.ascontiguousarray(pi, dtype=np.int64), float(tol))
+        compiled.floats(C.a), compiled.floats(C.b), compiled.floats(Q.a), compiled.floats(Q.b),
+        compiled.ints(ci), compiled.ints(pi), float(tol))
     return FreeIntervals(contact, x0, x1, e0, e1, pc, pp, al0, al2, tuple(beta))
 
 
 def self_test() -> bool:
-    """Do the compiled kernels answer a small case (an L among squares) as numpy and shapely do, bit for bit?"""
-    from ..geometry import Shape
-    from .contacts import contact_segments, obstacle_edges, part_edges
-    from .types import ObstacleSet
+    """Do the compiled kernels answer the small case of contacts.self_test_case as numpy and shapely
+    do, bit for bit?"""
+    from .contacts import contact_segments, self_test_case
 
     tol = 1e-6
-    part = Shape(np.array([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], dtype=float))
-    obstacles = ObstacleSet(Shape.rectangle(0, 0, 6, 4), (Shape.rectangle(2, 0, 3, 1.5),
-                                                          Shape.rectangle(3.5, 1, 4.5, 3)), True)
-    P, E = part_edges(part, 0.3, tol), obstacle_edges(obstacles, tol)
+    P, E = self_test_case(tol)
     C, Q = contact_segments(P, E), parallelograms(P, E, tol)
     lo, hi = np.minimum(C.a, C.b), np.maximum(C.a, C.b)
     ci, pi = _box_pairs_shapely(lo, hi, Q.lo, Q.hi)
-    kci, kpi = compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(Q.lo), np.ascontiguousarray(Q.hi))
+    kci, kpi = compiled.kernels().box_pairs(lo, hi, compiled.floats(Q.lo), compiled.floats(Q.hi))
     j_all, k_all = np.repeat(np.arange(P.count), E.count), np.tile(np.arange(E.count), P.count)
     if not same_parallelograms(_parallelograms_compiled(P, E, tol, j_all, k_all),
                                _parallelograms_numpy(P, E, tol, j_all, k_all)):

@@ -117,8 +117,7 @@ class DenseObstacle:
             # compiled, 3-7 % of the constructive pass less than numpy's (shapes0/1, fu, mao,
             # shirts, albano, alternating processes), the same pairs in the same order
             if compiled.ready(4e-5 + 1e-8 * len(lo) * q.count):  # numpy's cost, measured
-                ci, pi = compiled.kernels().box_pairs(lo, hi, np.ascontiguousarray(q.lo, dtype=float),
-                                                      np.ascontiguousarray(q.hi, dtype=float))
+                ci, pi = compiled.kernels().box_pairs(lo, hi, compiled.floats(q.lo), compiled.floats(q.hi))
                 return ci, pi, q
             ci, pi = brute_pairs(lo, hi, q.lo, q.hi)
             return ci, pi, q
