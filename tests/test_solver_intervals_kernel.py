@@ -87,9 +87,8 @@ def _brute_pairs(clo, chi, qlo, qhi):
 def test_box_pairs_are_every_meeting_pair_in_order(n, m, integer, seed):
     # the kernel, shapely's tree (whose answer is put in the kernel's order) and the obstacles' numpy
     # pairs (before the kernel is ready) against all pairs compared: integer boxes touch along sides
-    # and corners, points and segments among them, and
-    # a tenth are as long as a container's edges or as tall as its sides (the kernel compares those
-    # with every box, not through its grid)
+    # and corners, points and segments among them, and a tenth are as long as a container's edges
+    # or as tall as its sides (the kernel compares those with every box, not through its grid)
     rng = np.random.default_rng(seed)
 
     def boxes(k):
