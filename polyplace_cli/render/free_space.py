@@ -15,7 +15,6 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from ..geometry import Shape
 
 __all__ = ["free_space_svg", "free_space_dxf"]
 

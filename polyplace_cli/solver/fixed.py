@@ -26,11 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from ..geometry import Shape, Tolerance, rotation_matrix
+from ..geometry import Shape, Tolerance
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, contact_segments, obstacle_edges, part_edges
 from .feasibility import AllowedRegion
 from .weld import weld
-from .intervals import FreeIntervals, Parallelograms, candidate_pairs, free_intervals, next_in_ring, parallelograms
+from .intervals import FreeIntervals, Parallelograms, free_intervals, next_in_ring, parallelograms
 from .types import Contact, ContactKind, FreeSegment, FreeSpaceSlice, FreeVertex, ObstacleSet, Region
 
 __all__ = ["FixedAngleSolver", "free_space", "bottom_left", "is_feasible"]

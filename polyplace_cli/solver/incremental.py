@@ -29,7 +29,6 @@ from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-import shapely
 
 from ..geometry import Shape, Tolerance
 from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, part_edges
