@@ -1,9 +1,10 @@
 """The solver's compiled kernels (numba): used once ready, imported and compiled in a thread.
 
-Five loops of the solver are compiled: the first stage of the feasibility test
-(meets.py), the contacts of a part with obstacle edges (contacts.py), and the
+Seven loops of the solver are compiled: the first stage of the feasibility test
+(meets.py), the contacts of a part with obstacle edges (contacts.py), the
 forbidden parallelograms of edge pairs, the free intervals of contacts and the
-pairs of boxes they are made of (intervals.py). Each has its
+pairs of boxes they are made of (intervals.py), and under rotation a contact's
+constraints evaluated at many angles and the gaps they leave (rotation_eval.py). Each has its
 numpy or shapely version beside it, which answers until the kernels are
 ready and stays the reference the tests hold them to.
 
@@ -41,13 +42,15 @@ _done = 0.0  # estimated seconds of work done the slow way so far
 
 class _Kernels:
     def __init__(self):
-        from . import _contacts_kernel, _intervals_kernel, _meets_kernel
+        from . import _contacts_kernel, _intervals_kernel, _meets_kernel, _sweep_kernel
 
         self.meets_any = _meets_kernel.meets_any
         self.contact_segments = _contacts_kernel.contact_segments
         self.free_intervals = _intervals_kernel.free_intervals
         self.box_pairs = _intervals_kernel.box_pairs
         self.parallelograms = _intervals_kernel.parallelograms
+        self.sweep_evaluate = _sweep_kernel.evaluate
+        self.sweep_gaps = _sweep_kernel.gaps
 
 
 _KERNELS: _Kernels | None = None
@@ -89,7 +92,8 @@ def warm() -> None:
     from .contacts import self_test as contacts_ok
     from .intervals import self_test as intervals_ok
     from .meets import self_test as meets_ok
+    from .rotation_eval import self_test as sweep_ok
 
     kernels()
-    if meets_ok() and intervals_ok() and contacts_ok():
+    if meets_ok() and intervals_ok() and contacts_ok() and sweep_ok():
         _READY.set()

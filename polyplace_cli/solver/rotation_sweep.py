@@ -49,6 +49,8 @@ import math
 import numpy as np
 
 from ..geometry import Tolerance
+from . import rotation_eval
+from .rotation_eval import ONE, ZERO
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_types import Curve, CurveKind, Face
 from .types import Interrupted
@@ -56,12 +58,10 @@ from .trig import ROOT_RESIDUAL, cs_cross, cs_eval, cs_roots, trig2_roots
 
 __all__ = ["ContactSweep", "ZERO", "ONE"]
 
-ZERO = -1
-ONE = -2
-_A_ZERO = 1e-14
+_A_ZERO = 1e-14  # |α| below this (relative) is α = 0: the constraint does not depend on ξ
 _END_MARGIN = 1e-12  # overlaps this small (in ξ) at a slab's end are not trusted to be covered
 _CELLS = 1 << 19  # (angle, pair) cells evaluated at once: bounds the sweep's memory, not its answers
-_SLIVER = 64.0  # a free interval shorter than this many position tolerances may be a tolerance artefact  # |α| below this (relative) is α = 0: the constraint does not depend on ξ
+_SLIVER = 64.0  # a free interval shorter than this many position tolerances may be a tolerance artefact
 
 
 class ContactSweep:
@@ -315,35 +315,8 @@ class ContactSweep:
     def evaluate(self, thetas):
         """Blocked intervals at many angles: ``(blocking, lam, mu, lkey, ukey)``, each ``(T, K)``."""
         thetas = np.atleast_1d(np.asarray(thetas, dtype=float))
-        K = len(self._cols)
-        T = thetas.size
-        # c·x + s·y + z element by element, not as a matrix product: BLAS rounds a product differently
-        # with the batch's size, and a value must never depend on what it was evaluated with
-        c, s = np.cos(thetas)[:, None], np.sin(thetas)[:, None]
-        Pv = (self._P2[0] * c + self._P2[1] * s + self._P2[2]).reshape(T, K, 4)  # (T, K, 4)
-        Qv = (self._Q2[0] * c + self._Q2[1] * s + self._Q2[2]).reshape(T, K, 4)
-        Dv = self._Dc[0] * c + self._Dc[1] * s + self._Dc[2]  # (T, K)
-        sg = np.sign(Dv)
-        a = sg[..., None] * Qv
-        b = self._tauc[None] - sg[..., None] * Pv
-        small = np.abs(a) <= _A_ZERO * self._scaleQ
-        impossible = (small & (b >= 0)).any(axis=2) | (sg == 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = b / np.where(small, 1.0, a)
-        low = np.where(~small & (a > 0), ratio, -np.inf)
-        upp = np.where(~small & (a < 0), ratio, np.inf)
-        qi = low.argmax(axis=2)
-        qu = upp.argmin(axis=2)
-        lmax = np.take_along_axis(low, qi[..., None], axis=2)[..., 0]
-        umin = np.take_along_axis(upp, qu[..., None], axis=2)[..., 0]
-        ar = self._cols[None, :]
-        sbit = (sg > 0).astype(int)
-        lkey = np.where(lmax > 0, ar * 8 + qi * 2 + sbit, ZERO)
-        ukey = np.where(umin < 1, ar * 8 + qu * 2 + sbit, ONE)
-        lam = np.maximum(lmax, 0.0)
-        mu = np.minimum(umin, 1.0)
-        blocking = ~impossible & (lam < mu)
-        return blocking, lam, mu, lkey, ukey
+        return rotation_eval.evaluate(self._P2, self._Q2, self._Dc, self._tauc, self._cols, np.cos(thetas),
+                                      np.sin(thetas), _A_ZERO * self._scaleQ)
 
     def free_intervals(self, thetas, check_labels: bool = True, evaluated=None) -> list[list[tuple[int, int, float, float]]]:
         """Free ξ-intervals at each angle: per angle a list of ``(low_key, up_key, low, up)``.
@@ -363,29 +336,8 @@ class ContactSweep:
                 return [iv for i in range(0, T, step)
                         for iv in self.free_intervals(thetas[i:i + step], check_labels)]
             evaluated = self.evaluate(thetas)
-        blocking, lam, mu, lkey, ukey = evaluated
-        L = np.where(blocking, lam, np.inf)
-        M = np.where(blocking, mu, -np.inf)
-        order = np.argsort(L, axis=1, kind="stable")
-        L = np.take_along_axis(L, order, axis=1)
-        M = np.take_along_axis(M, order, axis=1)
-        LK = np.take_along_axis(lkey, order, axis=1)
-        UK = np.take_along_axis(ukey, order, axis=1)
-        # a virtual interval (-1, 0) in front carries the segment's start ξ = 0
-        L = np.concatenate([np.full((T, 1), -1.0), L], axis=1)
-        M = np.concatenate([np.zeros((T, 1)), M], axis=1)
-        UK = np.concatenate([np.full((T, 1), ZERO), UK], axis=1)
-        LK = np.concatenate([np.full((T, 1), ZERO), LK], axis=1)
-        cm = np.maximum.accumulate(M, axis=1)
-        idx = np.broadcast_to(np.arange(M.shape[1]), M.shape)
-        holder = np.maximum.accumulate(np.where(M >= cm, idx, 0), axis=1)
-        hold_key = np.take_along_axis(UK, holder, axis=1)
-        gap = np.isfinite(L[:, 1:]) & (L[:, 1:] > cm[:, :-1])
-        rows, cols = np.nonzero(gap)
-        for r, c in zip(rows.tolist(), cols.tolist()):
-            out[r].append((int(hold_key[r, c]), int(LK[r, c + 1]), float(cm[r, c]), float(L[r, c + 1])))
-        for r in np.flatnonzero(cm[:, -1] < 1.0).tolist():
-            out[r].append((int(hold_key[r, -1]), ONE, float(cm[r, -1]), 1.0))
+        for r, k1, k2, a, b in zip(*(x.tolist() for x in rotation_eval.gaps(*evaluated))):
+            out[r].append((k1, k2, a, b))
         if check_labels:
             e, f = self.cd.e, self.cd.f
             c, s_ = np.cos(thetas), np.sin(thetas)
