@@ -321,6 +321,40 @@ def test_contact_lower_bounds_hold_and_are_tight():
         assert np.median(gaps) < 1e-9
 
 
+def test_the_angles_a_contact_keeps_hold_every_placement_that_may_beat_the_limit():
+    """_arcs_within leaves out of a contact's sweep the angles where its objective's lower bound
+    passes the limit: at every angle a dense sampling finds at most the limit (over the contact's
+    segment: its ends and middle), the angle is kept; and with limits near the bounds it does cut."""
+    from polyplace_cli.solver.rotation import _arcs_within, _hull_breaks, _lower_bounds
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    part = star(3, 0.35, 0.9, 0.4)
+    obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0), star(3, 0.3, 0.6, 0.5, 2.5, 1.5)))
+    tol = tol_for(obs)
+    b = ContactBuilder(part, obs, tol)
+    contacts = b.contacts()
+    hull = _hull_breaks(part)[0]
+    bounds = _lower_bounds(b, contacts, 0.0, 2 * math.pi, tol.angle)
+    kept_total = full_total = 0.0
+    for cd, lb in zip(contacts, bounds):
+        arcs = [(a, c) for a, c in cd.arcs(0.0, 2 * math.pi, tol.angle) if c > a + tol.angle]
+        if not arcs:
+            continue
+        for limit in (lb + 0.05, lb + 0.3):
+            kept = _arcs_within(b, cd, arcs, limit, hull)
+            th = np.concatenate([np.linspace(a, c, 4001) for a, c in arcs])
+            far = (np.cos(th)[:, None] * part.outer[:, 0] - np.sin(th)[:, None] * part.outer[:, 1]).max(axis=1)
+            least = np.min([cd.position(th, np.full_like(th, xi))[:, 0] + far for xi in (0.0, 0.5, 1.0)], axis=0)
+            need = th[least <= limit]
+            inside = np.zeros(len(need), dtype=bool)
+            for a, c in kept:
+                inside |= (need >= a - 1e-12) & (need <= c + 1e-12)
+            assert inside.all(), (cd.contact, limit)
+            kept_total += sum(c - a for a, c in kept)
+            full_total += sum(c - a for a, c in arcs)
+    assert kept_total < 0.6 * full_total
+
+
 def test_the_objectives_kinks_are_candidates():
     """Regression: along a face's bounding curve the objective (the part's max x) has a kink where the
     part's furthest vertex changes, and its least value was there, between two of the nine samples:
@@ -338,8 +372,9 @@ def test_the_objectives_kinks_are_candidates():
 
 
 def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypatch):
-    """A contact on a long edge (a strip's bottom) is cut to where it could beat the incumbent: the
-    answer is the one the whole free space gives, and the contacts along the long edges are cut."""
+    """A contact on a long edge (a strip's bottom) is cut to where it could beat the incumbent, and
+    every contact's angles to where its bound allows it to: the answer is the one the whole free
+    space gives, and the contacts along the long edges are cut."""
     from polyplace_cli.solver import rotation
 
     part = star(3, 0.35, 0.9, 0.4)
@@ -355,12 +390,23 @@ def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypat
             cut.append(None if out is None else float(np.hypot(*out.e) / np.hypot(*cd.e)))
         return out
 
+    arcs_within = rotation._arcs_within
+    angles = []  # per contact swept with an incumbent: the share of its arcs' angles kept
+
+    def recording_arcs(builder, cd, arcs, limit, hull):
+        out = arcs_within(builder, cd, arcs, limit, hull)
+        if arcs:
+            angles.append(sum(b - a for a, b in out) / sum(b - a for a, b in arcs))
+        return out
+
     monkeypatch.setattr(rotation, "_within", recording)
+    monkeypatch.setattr(rotation, "_arcs_within", recording_arcs)
     bl = bottom_left_rotating(part, obs, tol)
     full = rotational_free_space(part, obs, tol).bottom_left()
     assert _objective(part, bl.angle, bl.x, bl.y) == pytest.approx(_objective(part, full.angle, full.x, full.y),
                                                                    abs=1e-7)
     assert any(c is not None and c < 0.25 for c in cut)
+    assert min(angles) < 0.2  # the angles where a contact cannot win are not swept
     poly = part.placed(bl.angle, bl.x, bl.y).to_shapely()
     assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
 

@@ -112,8 +112,9 @@ class RotationalFreeSpace:
 
 # -- building -----------------------------------------------------------------------
 def _sweep_contact(builder: ContactBuilder, cd: ContactData, lo: float, hi: float, tol: Tolerance, stats: dict,
-                   stop=None):
-    arcs = cd.arcs(lo, hi, tol.angle)
+                   stop=None, arcs=None):
+    if arcs is None:
+        arcs = cd.arcs(lo, hi, tol.angle)
     arcs = [(a, b) for a, b in arcs if b > a + tol.angle]
     if not arcs:
         return [], []
@@ -474,7 +475,7 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
         arcs = [(a, b) for a, b in cd.arcs(lo, hi, atol) if b > a + atol]
         if not arcs:
             continue
-        ends = [cd.part_vertex] if cd.contact.kind.value == "vertex-edge" else [cd.part_vertex, int(builder.P.next[cd.part_vertex])]
+        ends = _bound_ends(builder, cd)
         th = []
         for a, b in arcs:
             inner = a + np.mod(breaks - a, 2 * math.pi)
@@ -484,6 +485,50 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
         H = (c * hull[None, :, 0] - s * hull[None, :, 1]).max(axis=1)
         best = min(float((H - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1])).min()) for v in ends)
         out[i] = cd.x_lower + best - 1e-12 * scale
+    return out
+
+
+def _bound_ends(builder: ContactBuilder, cd: ContactData) -> list[int]:
+    """The part vertices P whose ``h_P`` bound the contact's objective: its vertex (vertex–edge), or
+    its edge's two ends (edge–vertex: the bound is linear along the edge)."""
+    if cd.contact.kind is ContactKind.VERTEX_EDGE:
+        return [cd.part_vertex]
+    return [cd.part_vertex, int(builder.P.next[cd.part_vertex])]
+
+
+#: the angle step at which :func:`_arcs_within` bounds the objective
+_ARC_STEP = 2 * math.pi / 1024
+
+
+def _arcs_within(builder: ContactBuilder, cd: ContactData, arcs, limit: float, hull: np.ndarray):
+    """The parts of ``arcs`` where some placement of the contact may have its max x at most ``limit``.
+
+    The bound of :func:`_lower_bounds` as a function of the angle, ``x_lower + min_P h_P(θ)``, is
+    Lipschitz with the constant ``L`` = the hull's furthest vertex from P (each ``h_P`` is a max of
+    sinusoids of those amplitudes): over a step ``δ`` between samples ``f_k`` and ``f_k+1`` it is at
+    least ``(f_k + f_k+1) / 2 − L δ / 2``. Steps where that exceeds ``limit`` hold nothing at most
+    ``limit`` and are left out of the sweep; a face cut where they begin has its corner there, worse
+    than ``limit``.
+    """
+    pts = builder.P.points
+    ends = _bound_ends(builder, cd)
+    L = max(float(np.hypot(*(hull - pts[v]).T).max()) for v in ends)
+    scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) + abs(limit)
+    out = []
+    for a, b in arcs:
+        n = max(1, math.ceil((b - a) / _ARC_STEP))
+        th = np.linspace(a, b, n + 1)
+        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+        H = (c * hull[None, :, 0] - s * hull[None, :, 1]).max(axis=1)
+        f = cd.x_lower + np.min([H - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1]) for v in ends], axis=0)
+        delta = (b - a) / n
+        keep = 0.5 * (f[:-1] + f[1:]) - 0.5 * L * delta - 1e-9 * scale <= limit
+        if keep.all():
+            out.append((a, b))
+            continue
+        k = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
+        for i0, i1 in zip(k[::2], k[1::2]):
+            out.append((float(th[i0]) if i0 else a, float(th[i1]) if i1 < n else b))
     return out
 
 
@@ -525,6 +570,9 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     The fixed-angle bottom-left at ``seed_angles`` angles gives a first
     feasible incumbent; contacts are then swept in order of a lower bound of
     the objective and the search stops once no later contact can beat it.
+    Each contact is swept only where it could: its segment cut to the ξ
+    (:func:`_within`) and its arcs to the angles (:func:`_arcs_within`) where
+    the bound allows the incumbent to be beaten.
 
     ``stop``: a callable asked before each contact's sweep and between its
     batches of slabs; when it says so the query raises :class:`Interrupted`
@@ -564,7 +612,10 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             cd = _within(builder, cd, float(bounds[i]) - cd.x_lower, x + margin)
             if cd is None:
                 continue
-        faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop)
+            arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + margin, best.hull)
+        else:
+            arcs = None
+        faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop, arcs)
         best.consider_faces(faces, allowed)
         for theta, x, y, cs in verts:
             best.offer(theta, x, y, cs, True)
