@@ -121,6 +121,15 @@ class AllowedRegion:
     def pieces(self) -> list:
         return [e for level, *_ in self._levels for e, _ in level]
 
+    def distances(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Per point ``(x[i], y[i])``: its distance to the nearest eroded piece (0 inside one)."""
+        pts = shapely.points(x, y)
+        d = np.full(len(pts), np.inf)
+        for _, tree, _, _ in self._levels:
+            (qi, _), dist = tree.query_nearest(pts, return_distance=True, all_matches=False)
+            np.minimum.at(d, qi, dist)
+        return d
+
     def contains(self, part: Shape, angle: float, us: np.ndarray, exact: bool = True) -> np.ndarray:
         """For each translation ``u`` (rows of ``us``): does the placed part avoid every forbidden
         piece (touching it at most, by the checker's rule)?"""

@@ -34,6 +34,7 @@ import shapely
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from .feasibility import AllowedRegion
+from .fits import fits_nowhere
 from .fixed import FixedAngleSolver
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_slice import assemble_slice
@@ -581,11 +582,13 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     """
     lo, hi = float(angle_range[0]), float(angle_range[1])
     hi = min(hi, lo + 2 * math.pi)
+    allowed = AllowedRegion(obstacles, tol)
+    if fits_nowhere(part, allowed):  # the part holds a disc no free point does
+        return None
     builder = ContactBuilder(part, obstacles, tol)
     contacts = builder.contacts()
     if not contacts:
         return None
-    allowed = AllowedRegion(obstacles, tol)
     best = _Best(part, tol, allowed)
     bounds = _lower_bounds(builder, contacts, lo, hi, tol.angle, (best.hull, best.breaks))
     order = np.argsort(bounds, kind="stable")

@@ -1,0 +1,217 @@
+"""A necessary condition for a part to fit anywhere, at any angle, cheap to ask first.
+
+Proving that a part fits nowhere costs the rotating solver a sweep of every
+contact, with no incumbent to cut them short: 39 s for a 12-vertex part on a
+hide of baldacci1 already holding two parts, and such questions were most of a
+nest of hides at any angle (5 parts placed in 300 s). Most of them have a
+short answer: the part holds a disc, or a long segment with room about it,
+that the free space does not.
+
+A placement passes the feasibility test's first stage only if the placed part
+meets none of the forbidden pieces eroded by the overlap allowance
+(feasibility.py). So if every point of a segment (a point, for a disc) is at
+least ρ inside the part, every point of the placed segment is at least ρ from
+every eroded piece. The distance to the pieces is 1-Lipschitz: over a square
+cell of half-side h it is at most its value at the centre plus h√2, and at
+least that value less h√2. A branch and bound over cells covering the sheet
+keeps the cells that may hold a point that far; a connected set of such points
+lies in one 8-connected cluster of them, so when every cluster's box is
+shorter across than the segment (or no cell is left, for a disc), the part fits
+nowhere, at no angle, mirrored or not (a disc and a segment turn into
+themselves). The search stops as soon as it cannot prove that: a point that
+far, for a disc; a cluster of cells wholly that far as long as the segment.
+
+The probes are the disc shapely finds (its centre's distance to the part's
+boundary: a lower bound of the largest) and segments between vertices of the
+part eroded by 0.9, 0.7 and 0.5 of its radius, each checked by sampling its
+distance to the part's boundary. The erosion by the allowance gives an exact fit
+its room: a gap exactly as wide as the part is 4 tolerances wider between the
+eroded pieces.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+
+import numpy as np
+import shapely
+
+from ..geometry import Shape
+from .feasibility import OVERLAP_ALLOWANCE, AllowedRegion
+
+__all__ = ["inscribed_radius", "probes", "holds", "fits_nowhere"]
+
+#: cells examined at most; past it the question is left to the solver (the part may fit)
+MAX_CELLS = 200_000
+
+#: subdivisions at most, from cells of half the disc's radius
+MAX_DEPTH = 12
+
+
+def inscribed_radius(shape: Shape) -> float:
+    """The radius of a disc inside ``shape`` (0 if none is found): a lower bound of its largest."""
+    poly = shape.to_shapely()
+    if poly.is_empty or poly.area <= 0:
+        return 0.0
+    size = max(poly.bounds[2] - poly.bounds[0], poly.bounds[3] - poly.bounds[1])
+    line = shapely.maximum_inscribed_circle(poly, 1e-3 * size)
+    centre = shapely.get_point(line, 0)
+    if not shapely.contains(poly, centre):
+        return 0.0
+    return float(shapely.distance(centre, poly.boundary))
+
+
+def _long_segment(poly, core, rho: float, tries: int = 64):
+    """A long segment ``(a, b)`` of ``core`` (about the part eroded by ρ) whose every point is at
+    least ``rho`` inside ``poly``, checked, not assumed; None when none is found. Tried: the pairs of
+    the core's vertices, longest first, that the core covers; the distance of the first one's points
+    to the part's boundary is sampled every ρ / 100 and, being 1-Lipschitz along it, is at least the
+    least sample less half a step."""
+    parts = shapely.get_parts(core)
+    V = np.concatenate([np.asarray(g.exterior.coords)[:-1] for g in parts if isinstance(g, shapely.Polygon)])
+    if len(V) < 2:
+        return None
+    d2 = ((V[:, None, :] - V[None, :, :]) ** 2).sum(-1)
+    iu = np.triu_indices(len(V), 1)
+    order = np.argsort(-d2[iu], kind="stable")[:tries]
+    shapely.prepare(core)
+    for k in order:
+        a, b = V[iu[0][k]], V[iu[1][k]]
+        if not shapely.covers(core, shapely.LineString([a, b])):
+            continue
+        length = float(np.sqrt(d2[iu[0][k], iu[1][k]]))
+        n = max(2, math.ceil(length / (0.01 * rho)) + 1)
+        pts = shapely.points(a + np.linspace(0.0, 1.0, n)[:, None] * (b - a))
+        if shapely.contains(poly, pts).all() and \
+                shapely.distance(pts, poly.boundary).min() - 0.5 * length / (n - 1) >= rho:
+            return a, b
+        return None
+    return None
+
+
+#: per part shape (by identity, while it lives): its probes
+_PROBES: "weakref.WeakKeyDictionary[Shape, list]" = weakref.WeakKeyDictionary()
+
+
+def probes(shape: Shape) -> list[tuple[float, float]]:
+    """``(ρ, ℓ)`` pairs: the part holds a segment of length ℓ (a point for 0) whose every point is at
+    least ρ inside it. The disc of :func:`inscribed_radius`, then segments at 0.9, 0.7 and 0.5 of
+    its radius: an elongated part holds a long one."""
+    got = _PROBES.get(shape)
+    if got is not None:
+        return got
+    r = inscribed_radius(shape)
+    got = []
+    if r > 0:
+        got.append((r, 0.0))
+        poly = shape.to_shapely()
+        for f in (0.9, 0.7, 0.5):
+            rho = f * r
+            # past ρ by more than the chords of its arcs cut in (8 a quarter: 0.5 %)
+            core = shapely.buffer(poly, -1.01 * rho, quad_segs=8)
+            if core.is_empty:
+                continue
+            seg = _long_segment(poly, core, rho)
+            if seg is not None:
+                got.append((rho, float(np.hypot(*(seg[1] - seg[0])))))
+    _PROBES[shape] = got
+    return got
+
+
+def holds(allowed: AllowedRegion, bounds, rho: float, length: float = 0.0) -> bool:
+    """Does the box ``bounds`` hold a connected set of points at least ``rho`` from every eroded
+    forbidden piece of ``allowed``, at least ``length`` across (a point, for 0)? False only when it
+    certainly does not (see the module's docstring); True also when the search gives up (past
+    MAX_CELLS cells or MAX_DEPTH subdivisions)."""
+    if rho <= 0 or not allowed.pieces:
+        return True
+    x0, y0, x1, y1 = (float(v) for v in bounds)
+    slack = 1e-9 * (abs(rho) + length + max(abs(x0), abs(y0), abs(x1), abs(y1)))
+    h = 0.5 * rho  # the cells' half-side
+    nx = max(1, math.ceil((x1 - x0) / (2 * h)))
+    ny = max(1, math.ceil((y1 - y0) / (2 * h)))
+    if nx * ny > MAX_CELLS:
+        return True
+    gi, gj = np.meshgrid(np.arange(nx), np.arange(ny))
+    i, j = gi.ravel(), gj.ravel()
+    for _ in range(MAX_DEPTH):
+        d = allowed.distances(x0 + (2 * i + 1) * h, y0 + (2 * j + 1) * h)
+        if length == 0 and (d >= rho).any():
+            return True
+        reach = h * math.sqrt(2.0) + slack
+        live = d + reach >= rho
+        if not live.any():
+            return False
+        i, j, d = i[live], j[live], d[live]
+        if length > 0:
+            # the cells cover the far points; a connected set of them lies in one cluster of cells
+            if (_extents(*_span(i, j, _clusters(i, j))) * 2 * h < length - slack).all():
+                return False
+            sure = d - reach >= rho  # cells wholly that far: a cluster of them is one connected set
+            if sure.any():
+                lo_i, hi_i, lo_j, hi_j = _span(i[sure], j[sure], _clusters(i[sure], j[sure]))
+                if (np.maximum(hi_i - lo_i, hi_j - lo_j) * 2 * h >= length + slack).any():
+                    return True  # never provably too short
+        if 4 * len(i) > MAX_CELLS:
+            return True
+        h *= 0.5
+        i = np.concatenate([2 * i, 2 * i + 1, 2 * i, 2 * i + 1])
+        j = np.concatenate([2 * j, 2 * j, 2 * j + 1, 2 * j + 1])
+    return True
+
+
+def _clusters(i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Labels of the cells (i, j) by 8-connected cluster (cells touching at a corner are one)."""
+    n = len(i)
+    m = int(j.max()) + 3
+    key = i * m + (j + 1)
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    A, B = [], []
+    for di, dj in ((1, 0), (0, 1), (1, 1), (1, -1)):
+        k2 = (i + di) * m + (j + dj + 1)
+        pos = np.minimum(np.searchsorted(skey, k2), n - 1)
+        hit = skey[pos] == k2
+        A.append(np.flatnonzero(hit))
+        B.append(order[pos[hit]])
+    A, B = np.concatenate(A), np.concatenate(B)
+    labels = np.arange(n)
+    while True:
+        new = labels.copy()
+        np.minimum.at(new, A, labels[B])
+        np.minimum.at(new, B, labels[A])
+        new = new[new]
+        if np.array_equal(new, labels):
+            return labels
+        labels = new
+
+
+def _span(i, j, labels):
+    """Per cluster: the least and greatest i and j of its cells."""
+    k = labels.max() + 1
+    lo_i, hi_i = np.full(k, np.iinfo(np.int64).max), np.full(k, -1)
+    lo_j, hi_j = lo_i.copy(), hi_i.copy()
+    np.minimum.at(lo_i, labels, i)
+    np.maximum.at(hi_i, labels, i)
+    np.minimum.at(lo_j, labels, j)
+    np.maximum.at(hi_j, labels, j)
+    used = hi_i >= 0
+    return lo_i[used], hi_i[used], lo_j[used], hi_j[used]
+
+
+def _extents(lo_i, hi_i, lo_j, hi_j) -> np.ndarray:
+    """Per cluster: the diagonal of its cells' box, in cells (times 2 h: the box's)."""
+    return np.hypot(hi_i - lo_i + 1, hi_j - lo_j + 1)
+
+
+def fits_nowhere(part: Shape, allowed: AllowedRegion) -> bool:
+    """Certainly no placement of ``part``, at any angle, passes the first stage of ``allowed``'s test."""
+    c = allowed.obstacles.container
+    if c is None:
+        return False
+    # a centre just outside the sheet (the frame is eroded too) is still in this box
+    x0, y0, x1, y1 = c.bounds
+    pad = 2 * OVERLAP_ALLOWANCE * allowed.tol.position
+    box = (x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+    return any(not holds(allowed, box, rho, length) for rho, length in probes(part))

@@ -1,0 +1,185 @@
+"""The disc test that answers 'fits nowhere' before a rotating query (solver/fits.py).
+
+It may only say so when no placement at any angle passes the feasibility test's first stage: held
+to a dense sampling of the distance to the eroded pieces, to the rotating solver's own answer
+(None) on the scenes it cuts short, and to exact fits, which it must leave to the solver.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from polyplace_cli.geometry import Shape, Tolerance
+from polyplace_cli.solver import fits
+from polyplace_cli.solver.feasibility import AllowedRegion
+from polyplace_cli.solver.rotation import bottom_left_rotating
+from polyplace_cli.solver.types import ObstacleSet
+
+from shapes import rect, star
+
+
+def _allowed(container, placed=()):
+    obs = ObstacleSet(container, tuple(placed))
+    return obs, AllowedRegion(obs, Tolerance.for_bounds(container.bounds))
+
+
+def test_inscribed_radius_is_a_disc_inside_the_part():
+    for shape, largest in ((rect(0, 0, 4, 2), 1.0), (star(5, 1.0, 2.0), None), (rect(1, 1, 2, 9), 0.5)):
+        r = fits.inscribed_radius(shape)
+        assert r > 0
+        if largest is not None:
+            assert largest * (1 - 2e-3) <= r <= largest + 1e-12
+    # a frame 1 wide: its largest disc sits in a corner, 2 - sqrt 2 from both outer edges and the hole's corner
+    holed = Shape(rect(0, 0, 6, 6).outer, (rect(1, 1, 5, 5).outer,))
+    assert 0.58 <= fits.inscribed_radius(holed) <= 2 - 2 ** 0.5 + 1e-12
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 9), st.floats(0, 5), st.floats(0.5, 4), st.floats(0.5, 3)), max_size=6),
+       st.floats(0.2, 2.0))
+def test_no_disc_means_no_sampled_point_is_that_far_from_the_pieces(boxes, radius):
+    container = rect(0, 0, 10, 6)
+    placed = [rect(x, y, min(x + w, 10), min(y + h, 6)) for x, y, w, h in boxes]
+    _, allowed = _allowed(container, placed)
+    held = fits.holds(allowed, container.bounds, radius)
+    xs, ys = np.meshgrid(np.linspace(0, 10, 201), np.linspace(0, 6, 121))
+    far = allowed.distances(xs.ravel(), ys.ravel()).max()
+    if not held:
+        assert far < radius
+    if far >= radius + 0.1:
+        assert held
+
+
+def test_distances_are_shapelys_to_the_eroded_pieces():
+    container = rect(0, 0, 10, 6)
+    _, allowed = _allowed(container, [rect(2, 2, 4, 4), star(5, 0.5, 1.0, 0.0, 7, 3)])
+    rng = np.random.default_rng(1)
+    x, y = rng.uniform(-1, 11, 300), rng.uniform(-1, 7, 300)
+    want = np.min([shapely.distance(shapely.points(x, y), g) for g in allowed.pieces], axis=0)
+    assert np.array_equal(allowed.distances(x, y), want)
+
+
+def test_an_exact_fit_is_left_to_the_solver_and_a_narrower_gap_is_not():
+    """A 2 x 2 square in a gap exactly 2 wide (its inscribed disc exactly as wide): may fit, and the
+    rotating solver finds it; in a gap 1e-3 narrower it fits nowhere, and the solver agrees."""
+    container = rect(0, 0, 10, 2)
+    part = rect(0, 0, 2, 2)
+    for gap, fits_there in ((2.0, True), (2.0 - 1e-3, False)):
+        placed = (rect(0, 0, 4, 2), rect(4 + gap, 0, 10, 2))
+        obs, allowed = _allowed(container, placed)
+        assert fits.fits_nowhere(part, allowed) is not fits_there
+        tol = Tolerance.for_bounds(container.bounds)
+        bl = bottom_left_rotating(part, obs, tol, seed_angles=4)
+        assert (bl is not None) is fits_there
+        if fits_there:
+            x0, y0, x1, y1 = part.placed(bl.angle, bl.x, bl.y).bounds
+            assert (x0, x1) == pytest.approx((4.0, 6.0), abs=1e-6)
+
+
+@pytest.mark.parametrize("k", range(4))
+def test_the_short_answer_is_the_solvers_answer(monkeypatch, k):
+    """Scenes where the disc test answers: the rotating solver, made to sweep anyway, finds nothing."""
+    from polyplace_cli.solver import rotation
+
+    rng = np.random.default_rng(k)
+    container = rect(0, 0, 6, 4)
+    placed = tuple(star(3, 0.4, 0.9, float(rng.uniform(0, 1)), float(cx), float(cy))
+                   for cx, cy in ((1.2, 1.0), (3.0, 2.8), (4.8, 1.1), (1.4, 3.0), (3.1, 0.9), (4.9, 3.0)))
+    part = rect(0, 0, 2.2, 1.6).translated(-1.1, -0.8)
+    obs, allowed = _allowed(container, placed)
+    assert fits.fits_nowhere(part, allowed)
+    monkeypatch.setattr(rotation, "fits_nowhere", lambda *a: False)
+    assert bottom_left_rotating(part, obs, Tolerance.for_bounds(container.bounds), seed_angles=8) is None
+
+
+def test_a_part_too_big_for_the_free_space_is_answered_at_once(monkeypatch):
+    from polyplace_cli.solver import rotation
+
+    asked = []
+    monkeypatch.setattr(rotation.ContactBuilder, "contacts", lambda self: asked.append(1) or [])
+    obs, _ = _allowed(rect(0, 0, 10, 6), (rect(0, 0, 10, 3.5),))  # a band 2.5 high left
+    assert bottom_left_rotating(rect(0, 0, 3, 2.6), obs, Tolerance.for_bounds((0, 0, 10, 6))) is None
+    assert not asked
+
+
+def _shape(poly) -> Shape:
+    return Shape.from_shapely(shapely.geometry.polygon.orient(poly, 1.0))
+
+
+@pytest.mark.parametrize("poly", [shapely.box(0, 0, 6, 1), shapely.Polygon([(0, 0), (6, 0), (6, 1), (1, 1), (1, 5), (0, 5)]),
+                                  shapely.Point(0, 0).buffer(2.0, quad_segs=16), star(5, 1.0, 2.5).to_shapely()])
+def test_probe_segments_lie_that_far_inside_the_part(poly):
+    from polyplace_cli.solver.fits import _long_segment
+
+    shape = _shape(poly)
+    r = fits.inscribed_radius(shape)
+    found = 0
+    for f in (0.9, 0.7, 0.5):
+        rho = f * r
+        seg = _long_segment(poly, shapely.buffer(poly, -1.01 * rho, quad_segs=8), rho)
+        if seg is None:
+            continue
+        found += 1
+        t = np.linspace(0, 1, 2001)[:, None]
+        pts = shapely.points(seg[0] + t * (seg[1] - seg[0]))
+        assert shapely.contains(poly, pts).all()
+        assert shapely.distance(pts, poly.boundary).min() >= rho * (1 - 1e-9)
+    assert found
+    assert [p for p in fits.probes(shape) if p[1] > 0]
+
+
+def test_a_bar_too_long_for_every_pocket_fits_nowhere_and_one_that_fits_across_a_pocket_does_not():
+    """The disc of a 5 x 0.5 bar fits the 4 x 4 pockets; its segment probe tells the two cases apart:
+    5 long it fits a pocket only diagonally ((5 + 0.5) / sqrt 2 < 4), 5.8 long not at all."""
+    from polyplace_cli.solver import rotation
+
+    container = rect(0, 0, 13, 4)
+    placed = (rect(4, 0, 4.5, 4), rect(8.5, 0, 9, 4))  # pockets 4 x 4 wide
+    tol = Tolerance.for_bounds(container.bounds)
+    for length, fits_there in ((5.0, True), (5.8, False)):
+        bar = rect(0, 0, length, 0.5)
+        obs, allowed = _allowed(container, placed)
+        assert fits.probes(bar)[0][0] == pytest.approx(0.25, rel=2e-3)
+        assert fits.holds(allowed, container.bounds, fits.probes(bar)[0][0])  # the disc is no help
+        assert fits.fits_nowhere(bar, allowed) is not fits_there
+        if fits_there:
+            bl = bottom_left_rotating(bar, obs, tol, seed_angles=8)
+            assert bl is not None and 0.5 < bl.angle % (math.pi / 2) < 1.1  # across the pocket
+        else:
+            with pytest.MonkeyPatch.context() as mp:
+                mp.setattr(rotation, "fits_nowhere", lambda *a: False)
+                assert bottom_left_rotating(bar, obs, tol, seed_angles=8) is None
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.sets(st.tuples(st.integers(0, 12), st.integers(0, 12)), min_size=1, max_size=60))
+def test_clusters_are_the_8_connected_components(cells):
+    from polyplace_cli.solver.fits import _clusters
+
+    cells = sorted(cells)
+    i = np.array([c[0] for c in cells])
+    j = np.array([c[1] for c in cells])
+    labels = _clusters(i, j)
+    # breadth first search, cell by cell
+    index = {c: k for k, c in enumerate(cells)}
+    want = [-1] * len(cells)
+    for k, c in enumerate(cells):
+        if want[k] >= 0:
+            continue
+        want[k], todo = k, [c]
+        while todo:
+            a, b = todo.pop()
+            for da in (-1, 0, 1):
+                for db in (-1, 0, 1):
+                    n = index.get((a + da, b + db))
+                    if n is not None and want[n] < 0:
+                        want[n] = k
+                        todo.append((a + da, b + db))
+    same = labels[:, None] == labels[None, :]
+    assert np.array_equal(same, np.array(want)[:, None] == np.array(want)[None, :])
