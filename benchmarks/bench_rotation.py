@@ -159,6 +159,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "rotation.md"))
     args = ap.parse_args(argv)
     os.environ.setdefault("POLYPLACE_STRICT", "0")
+    # the solver's kernels loaded (numba's import, its cache) before anything is timed: a query
+    # starts them itself only once it has spent as long without them (solver/compiled.py)
+    from polyplace_cli.solver import compiled
+
+    compiled.warm()
     if args.quick:
         cases = [(6, 0), (6, 2), (10, 2)]
         reference = (10, 2)

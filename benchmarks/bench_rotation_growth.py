@@ -78,6 +78,11 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results" / "rotation_growth.md"))
     args = ap.parse_args(argv)
     os.environ.setdefault("POLYPLACE_STRICT", "0")
+    # the solver's kernels loaded (numba's import, its cache) before anything is timed: a query
+    # starts them itself only once it has spent as long without them (solver/compiled.py)
+    from polyplace_cli.solver import compiled
+
+    compiled.warm()
     placed = [5, 10, 20] if args.quick else [5, 10, 20, 40]
     ms = [6, 10, 16] if args.quick else [6, 10, 16, 24]
     n_rows = [case(10, k, k / DENSITY / SHEET[3]) for k in placed]

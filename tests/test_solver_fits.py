@@ -183,3 +183,10 @@ def test_clusters_are_the_8_connected_components(cells):
                         todo.append((a + da, b + db))
     same = labels[:, None] == labels[None, :]
     assert np.array_equal(same, np.array(want)[:, None] == np.array(want)[None, :])
+
+
+def test_an_outline_crossing_itself_gets_no_probes():
+    bow = Shape(np.array([[0.0, 0.0], [4.0, 4.0], [4.0, 0.0], [0.0, 4.0]]))
+    assert fits.probes(bow) == []
+    obs, allowed = _allowed(rect(0, 0, 10, 6), (rect(0, 0, 10, 5),))
+    assert not fits.fits_nowhere(bow, allowed)

@@ -101,7 +101,8 @@ def probes(shape: Shape) -> list[tuple[float, float]]:
     got = _PROBES.get(shape)
     if got is not None:
         return got
-    r = inscribed_radius(shape)
+    # an invalid outline (crossing itself) has no trustworthy inside: no probes, the solver decides
+    r = inscribed_radius(shape) if shape.to_shapely().is_valid else 0.0
     got = []
     if r > 0:
         got.append((r, 0.0))
