@@ -583,7 +583,7 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     lo, hi = float(angle_range[0]), float(angle_range[1])
     hi = min(hi, lo + 2 * math.pi)
     allowed = AllowedRegion(obstacles, tol)
-    if fits_nowhere(part, allowed):  # the part holds a disc no free point does
+    if fits_nowhere(part, allowed):  # the part holds a disc or a segment no free point does
         return None
     builder = ContactBuilder(part, obstacles, tol)
     contacts = builder.contacts()
