@@ -190,3 +190,41 @@ def test_an_outline_crossing_itself_gets_no_probes():
     assert fits.probes(bow) == []
     obs, allowed = _allowed(rect(0, 0, 10, 6), (rect(0, 0, 10, 5),))
     assert not fits.fits_nowhere(bow, allowed)
+
+
+def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_contact():
+    """disc_arcs leaves out of a contact's sweep the angles where the part's disc, wherever it is along
+    the contact, comes nearer an eroded piece than its radius: at every angle where a dense sampling
+    of ξ finds the disc's centre that far, the angle is kept; and on a crowded sheet it does cut."""
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    part = rect(0, 0, 1.6, 1.0)
+    container = rect(0, 0, 6, 4)
+    placed = (rect(1.2, 1.0, 2.4, 2.6), star(3, 0.4, 0.9, 0.3, 4.5, 1.2), rect(3.4, 2.8, 6, 4))
+    obs, allowed = _allowed(container, placed)
+    tol = Tolerance.for_bounds(container.bounds)
+    centre, r = fits.inscribed_disc(part)
+    assert r == pytest.approx(0.5, rel=2e-3)
+    builder = ContactBuilder(part, obs, tol)
+    kept_total = full_total = 0.0
+    for cd in builder.contacts():
+        arcs = [(a, b) for a, b in cd.arcs(0.0, 2 * math.pi, tol.angle) if b > a + tol.angle]
+        if not arcs:
+            continue
+        kept = fits.disc_arcs(allowed, cd, arcs, (centre, r))
+        th = np.concatenate([np.linspace(a, b, 721) for a, b in arcs])
+        xi = np.linspace(0, 1, 41)
+        T, X = np.meshgrid(th, xi, indexing="ij")
+        u = cd.position(T, X)
+        c, s = np.cos(T), np.sin(T)
+        wx = u[..., 0] + c * centre[0] - s * centre[1]
+        wy = u[..., 1] + s * centre[0] + c * centre[1]
+        clear = (allowed.distances(wx.ravel(), wy.ravel()).reshape(T.shape) >= r).any(axis=1)
+        need = th[clear]
+        inside = np.zeros(len(need), dtype=bool)
+        for a, b in kept:
+            inside |= (need >= a - 1e-12) & (need <= b + 1e-12)
+        assert inside.all(), cd.contact
+        kept_total += sum(b - a for a, b in kept)
+        full_total += sum(b - a for a, b in arcs)
+    assert kept_total < 0.7 * full_total

@@ -27,6 +27,13 @@ part eroded by 0.9, 0.7 and 0.5 of its radius, each checked by sampling its
 distance to the part's boundary. The erosion by the allowance gives an exact fit
 its room: a gap exactly as wide as the part is 4 tolerances wider between the
 eroded pieces.
+
+The same disc cuts each contact's sweep (:func:`disc_arcs`): along a contact
+the disc's centre moves Lipschitz in (θ, ξ), so the angles where it comes
+nearer a piece than its radius for every ξ hold no feasible placement and
+are not swept. On the hide above, a part that fits nowhere (the disc and
+segments fit, the part does not) took 33.6 s, now 4.4 s; one that fits, 34.1 s,
+now 8.4 s, with the same answer.
 """
 
 from __future__ import annotations
@@ -48,18 +55,28 @@ MAX_CELLS = 200_000
 #: subdivisions at most, from cells of half the disc's radius
 MAX_DEPTH = 12
 
+#: levels of (angle, ξ) cells per contact arc in :func:`disc_arcs` (at most ``max_cells`` cells a level):
+#: on a hide of baldacci1, 5 levels and 1,024 cells cut as much as 12 and 4,096 at a fifth of the cost
+DISC_DEPTH = 5
 
-def inscribed_radius(shape: Shape) -> float:
-    """The radius of a disc inside ``shape`` (0 if none is found): a lower bound of its largest."""
+
+def inscribed_disc(shape: Shape) -> tuple[np.ndarray, float]:
+    """A disc inside ``shape``, ``(centre, radius)`` (radius 0 if none is found): shapely's largest,
+    its radius measured again as the centre's distance to the boundary (a lower bound)."""
     poly = shape.to_shapely()
     if poly.is_empty or poly.area <= 0:
-        return 0.0
+        return np.zeros(2), 0.0
     size = max(poly.bounds[2] - poly.bounds[0], poly.bounds[3] - poly.bounds[1])
     line = shapely.maximum_inscribed_circle(poly, 1e-3 * size)
     centre = shapely.get_point(line, 0)
     if not shapely.contains(poly, centre):
-        return 0.0
-    return float(shapely.distance(centre, poly.boundary))
+        return np.zeros(2), 0.0
+    return np.asarray(centre.coords[0], dtype=float), float(shapely.distance(centre, poly.boundary))
+
+
+def inscribed_radius(shape: Shape) -> float:
+    """The radius of a disc inside ``shape`` (0 if none is found): a lower bound of its largest."""
+    return inscribed_disc(shape)[1]
 
 
 def _long_segment(poly, core, rho: float, tries: int = 64):
@@ -204,6 +221,71 @@ def _span(i, j, labels):
 def _extents(lo_i, hi_i, lo_j, hi_j) -> np.ndarray:
     """Per cluster: the diagonal of its cells' box, in cells (times 2 h: the box's)."""
     return np.hypot(hi_i - lo_i + 1, hi_j - lo_j + 1)
+
+
+def disc_arcs(allowed: AllowedRegion, cd, arcs, disc: tuple[np.ndarray, float], max_cells: int = 1024):
+    """The parts of a contact's ``arcs`` where the part's disc ``(centre, radius)`` may be as far
+    from every eroded piece as its radius, somewhere along the contact.
+
+    At angle θ and ξ on the contact the disc's centre is at
+    ``w = U0 + R(U1 + c) + ξ (e + R f)``, Lipschitz in θ with ``|U1 + c + ξ f|`` (at most
+    the larger at ξ = 0 and 1) and in ξ with ``|e| + |f|``; its distance to the pieces is
+    then Lipschitz too, and a branch and bound over (θ, ξ) cells drops the cells where it
+    stays below the radius. The angles of the cells left are kept, merged into arcs.
+    """
+    centre, r = disc
+    if r <= 0 or not arcs:
+        return arcs
+    a1 = cd.U1 + centre
+    L_t = max(float(np.hypot(*a1)), float(np.hypot(*(a1 + cd.f))))
+    L_x = float(np.hypot(*cd.e) + np.hypot(*cd.f))
+    scale = float(np.abs(cd.U0).max() + np.abs(a1).max() + np.abs(cd.e).max() + np.abs(cd.f).max()) + r
+    slack = 1e-9 * scale
+
+    def where(t, x):
+        c, s = np.cos(t), np.sin(t)
+        wx = cd.U0[0] + c * a1[0] - s * a1[1] + x * (cd.e[0] + c * cd.f[0] - s * cd.f[1])
+        wy = cd.U0[1] + s * a1[0] + c * a1[1] + x * (cd.e[1] + s * cd.f[0] + c * cd.f[1])
+        return allowed.distances(wx, wy)
+
+    out = []
+    for a, b in arcs:
+        nt = max(1, math.ceil((b - a) * L_t / r))
+        nx = max(1, math.ceil(L_x / r))
+        ht, hx = 0.5 * (b - a) / nt, 0.5 / nx
+        gt, gx = np.meshgrid(a + (2 * np.arange(nt) + 1) * ht, (2 * np.arange(nx) + 1) * hx)
+        t, x = gt.ravel(), gx.ravel()
+        sure_t, sure_h = [], []
+        for _ in range(DISC_DEPTH):
+            g = where(t, x)
+            reach = L_t * ht + L_x * hx + slack
+            live = g + reach >= r
+            sure = live & (g - reach >= r)
+            sure_t.append(t[sure])
+            sure_h.append(np.full(int(sure.sum()), ht))
+            t, x = t[live & ~sure], x[live & ~sure]
+            if len(t) == 0 or 4 * len(t) > max_cells:
+                break
+            ht, hx = 0.5 * ht, 0.5 * hx
+            t = np.concatenate([t - ht, t + ht, t - ht, t + ht])
+            x = np.concatenate([x - hx, x - hx, x + hx, x + hx])
+        lo = np.concatenate(sure_t + [t]) - np.concatenate(sure_h + [np.full(len(t), ht)])
+        hi = np.concatenate(sure_t + [t]) + np.concatenate(sure_h + [np.full(len(t), ht)])
+        if len(lo) == 0:
+            continue
+        o = np.argsort(lo, kind="stable")
+        lo, hi = np.maximum(lo[o], a), np.minimum(hi[o], b)
+        run_lo, run_hi = float(lo[0]), float(hi[0])
+        # gaps shorter than an eighth of the arc are swept through: each arc costs a sweep's setup
+        bridge = (b - a) / 8
+        for l, h in zip(lo[1:].tolist(), hi[1:].tolist()):
+            if l <= run_hi + bridge:
+                run_hi = max(run_hi, h)
+            else:
+                out.append((run_lo, run_hi))
+                run_lo, run_hi = l, h
+        out.append((run_lo, run_hi))
+    return out
 
 
 def fits_nowhere(part: Shape, allowed: AllowedRegion) -> bool:

@@ -34,7 +34,7 @@ import shapely
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from .feasibility import AllowedRegion
-from .fits import fits_nowhere
+from .fits import disc_arcs, fits_nowhere, inscribed_disc
 from .fixed import FixedAngleSolver
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_slice import assemble_slice
@@ -561,6 +561,23 @@ def _within(builder: ContactBuilder, cd: ContactData, least: float, limit: float
     return builder.restricted(cd, a, b)
 
 
+class _CutRate:
+    """How much :func:`fits.disc_arcs` has cut of the contacts' arcs so far: after ``first``
+    contacts, it is asked no more if it kept more than ``keep`` of their angles."""
+
+    def __init__(self, first: int = 32, keep: float = 0.9):
+        self.first, self.keep = first, keep
+        self.n, self.kept, self.total = 0, 0.0, 0.0
+
+    def useful(self) -> bool:
+        return self.n < self.first or self.kept <= self.keep * self.total
+
+    def count(self, before, after) -> None:
+        self.n += 1
+        self.total += sum(b - a for a, b in before)
+        self.kept += sum(b - a for a, b in after)
+
+
 def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
                          angle_range: tuple[float, float] = FULL_TURN, seed_angles: int = 16,
                          stop=None) -> FreeVertex | None:
@@ -573,7 +590,10 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     the objective and the search stops once no later contact can beat it.
     Each contact is swept only where it could: its segment cut to the ξ
     (:func:`_within`) and its arcs to the angles (:func:`_arcs_within`) where
-    the bound allows the incumbent to be beaten.
+    the bound allows the incumbent to be beaten, and to those where the part's
+    inscribed disc may be clear of every forbidden piece (:func:`fits.disc_arcs`).
+    A part whose disc or long segments fit no free point is answered at once
+    (:func:`fits.fits_nowhere`).
 
     ``stop``: a callable asked before each contact's sweep and between its
     batches of slabs; when it says so the query raises :class:`Interrupted`
@@ -585,6 +605,8 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     allowed = AllowedRegion(obstacles, tol)
     if fits_nowhere(part, allowed):  # the part holds a disc or a segment no free point does
         return None
+    disc = inscribed_disc(part) if part.to_shapely().is_valid else (np.zeros(2), 0.0)
+    discs = _CutRate()
     builder = ContactBuilder(part, obstacles, tol)
     contacts = builder.contacts()
     if not contacts:
@@ -608,6 +630,7 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
         if stop is not None and stop():
             raise Interrupted("bottom_left_rotating: stopped")
         cd = contacts[i]
+        arcs = cd.arcs(lo, hi, tol.angle)
         if best.best is not None:
             # a margin well past the ties the objective accepts (xtol, and the face candidates' 1e-6)
             x = best.best[0]
@@ -615,9 +638,13 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             cd = _within(builder, cd, float(bounds[i]) - cd.x_lower, x + margin)
             if cd is None:
                 continue
-            arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + margin, best.hull)
-        else:
-            arcs = None
+            arcs = _arcs_within(builder, cd, arcs, x + margin, best.hull)
+        # and to the angles where the part's disc may be clear of everything somewhere along it, as
+        # long as that cuts: where the disc is clear nearly everywhere it is only a cost
+        if discs.useful():
+            before = arcs
+            arcs = disc_arcs(allowed, cd, arcs, disc)
+            discs.count(before, arcs)
         faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop, arcs)
         best.consider_faces(faces, allowed)
         for theta, x, y, cs in verts:
