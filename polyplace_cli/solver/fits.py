@@ -60,22 +60,32 @@ MAX_DEPTH = 12
 DISC_DEPTH = 5
 
 
+#: per part shape (by identity, while it lives): its inscribed disc, and its probes
+_DISCS: "weakref.WeakKeyDictionary[Shape, tuple]" = weakref.WeakKeyDictionary()
+_PROBES: "weakref.WeakKeyDictionary[Shape, list]" = weakref.WeakKeyDictionary()
+
+
 def inscribed_disc(shape: Shape) -> tuple[np.ndarray, float]:
-    """A disc inside ``shape``, ``(centre, radius)`` (radius 0 if none is found): shapely's largest,
-    its radius measured again as the centre's distance to the boundary (a lower bound)."""
+    """A disc inside ``shape``, ``(centre, radius)``: shapely's largest, its radius measured again
+    as the centre's distance to the boundary (a lower bound). Radius 0 if none is found, and for an
+    outline crossing itself, whose inside is not to be trusted. Memoized per shape."""
+    got = _DISCS.get(shape)
+    if got is not None:
+        return got
+    got = np.zeros(2), 0.0
     poly = shape.to_shapely()
-    if poly.is_empty or poly.area <= 0:
-        return np.zeros(2), 0.0
-    size = max(poly.bounds[2] - poly.bounds[0], poly.bounds[3] - poly.bounds[1])
-    line = shapely.maximum_inscribed_circle(poly, 1e-3 * size)
-    centre = shapely.get_point(line, 0)
-    if not shapely.contains(poly, centre):
-        return np.zeros(2), 0.0
-    return np.asarray(centre.coords[0], dtype=float), float(shapely.distance(centre, poly.boundary))
+    if poly.is_valid and not poly.is_empty and poly.area > 0:
+        size = max(poly.bounds[2] - poly.bounds[0], poly.bounds[3] - poly.bounds[1])
+        centre = shapely.get_point(shapely.maximum_inscribed_circle(poly, 1e-3 * size), 0)
+        if shapely.contains(poly, centre):
+            got = np.asarray(centre.coords[0], dtype=float), float(shapely.distance(centre, poly.boundary))
+    got[0].setflags(write=False)  # shared by every query of this shape
+    _DISCS[shape] = got
+    return got
 
 
 def inscribed_radius(shape: Shape) -> float:
-    """The radius of a disc inside ``shape`` (0 if none is found): a lower bound of its largest."""
+    """The radius of :func:`inscribed_disc`: a lower bound of the largest disc's."""
     return inscribed_disc(shape)[1]
 
 
@@ -89,6 +99,8 @@ def _long_segment(poly, core, rho: float, tries: int = 64):
     V = np.concatenate([np.asarray(g.exterior.coords)[:-1] for g in parts if isinstance(g, shapely.Polygon)])
     if len(V) < 2:
         return None
+    if len(V) > 400:  # any of them will do: a pair's segment is checked, not assumed
+        V = V[np.linspace(0, len(V) - 1, 400).astype(int)]
     d2 = ((V[:, None, :] - V[None, :, :]) ** 2).sum(-1)
     iu = np.triu_indices(len(V), 1)
     order = np.argsort(-d2[iu], kind="stable")[:tries]
@@ -107,10 +119,6 @@ def _long_segment(poly, core, rho: float, tries: int = 64):
     return None
 
 
-#: per part shape (by identity, while it lives): its probes
-_PROBES: "weakref.WeakKeyDictionary[Shape, list]" = weakref.WeakKeyDictionary()
-
-
 def probes(shape: Shape) -> list[tuple[float, float]]:
     """``(ρ, ℓ)`` pairs: the part holds a segment of length ℓ (a point for 0) whose every point is at
     least ρ inside it. The disc of :func:`inscribed_radius`, then segments at 0.9, 0.7 and 0.5 of
@@ -118,8 +126,7 @@ def probes(shape: Shape) -> list[tuple[float, float]]:
     got = _PROBES.get(shape)
     if got is not None:
         return got
-    # an invalid outline (crossing itself) has no trustworthy inside: no probes, the solver decides
-    r = inscribed_radius(shape) if shape.to_shapely().is_valid else 0.0
+    r = inscribed_radius(shape)  # 0 for an outline crossing itself: no probes, the solver decides
     got = []
     if r > 0:
         got.append((r, 0.0))

@@ -605,7 +605,7 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     allowed = AllowedRegion(obstacles, tol)
     if fits_nowhere(part, allowed):  # the part holds a disc or a segment no free point does
         return None
-    disc = inscribed_disc(part) if part.to_shapely().is_valid else (np.zeros(2), 0.0)
+    disc = inscribed_disc(part)
     discs = _CutRate()
     builder = ContactBuilder(part, obstacles, tol)
     contacts = builder.contacts()
