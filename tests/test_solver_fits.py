@@ -228,3 +228,14 @@ def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_con
         kept_total += sum(b - a for a, b in kept)
         full_total += sum(b - a for a, b in arcs)
     assert kept_total < 0.7 * full_total
+
+
+def test_the_disc_cut_is_asked_no_more_where_it_cuts_nothing():
+    from polyplace_cli.solver.rotation import _CutRate
+
+    idle, busy = _CutRate(first=4), _CutRate(first=4)
+    for _ in range(4):
+        assert idle.useful() and busy.useful()
+        idle.count([(0.0, 1.0)], [(0.0, 0.95)])
+        busy.count([(0.0, 1.0)], [(0.0, 0.3), (0.6, 0.8)])
+    assert not idle.useful() and busy.useful()
