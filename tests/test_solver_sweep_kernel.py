@@ -31,7 +31,7 @@ pytestmark = pytest.mark.usefixtures("compiled_kernels")
 
 
 def _same(want, got) -> bool:
-    return all(rotation_eval._same(np.asarray(x), np.asarray(y)) for x, y in zip(want, got, strict=True))
+    return len(want) == len(got) and compiled.same_bits(*zip(want, got))
 
 
 def _check(args):

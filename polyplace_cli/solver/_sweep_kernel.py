@@ -94,8 +94,8 @@ def gaps(blocking, lam, mu, lkey, ukey):
     ``(row, low_key, up_key, low, up)``, row after row, each row's in ξ order: between the blocking
     intervals sorted by their low end (stably), after the running maximum of their up ends."""
     T, K = lam.shape
-    n = 0
-    cap = 2 * T + 16
+    # at most one gap before each blocking interval and one after the last of a row
+    cap = T + np.count_nonzero(blocking)
     row = np.empty(cap, dtype=np.int64)
     k1 = np.empty(cap, dtype=np.int64)
     k2 = np.empty(cap, dtype=np.int64)
@@ -103,6 +103,7 @@ def gaps(blocking, lam, mu, lkey, ukey):
     hi = np.empty(cap)
     idx = np.empty(K, dtype=np.int64)
     keys = np.empty(K)
+    n = 0
     for t in range(T):
         m = 0
         for k in range(K):
@@ -113,41 +114,15 @@ def gaps(blocking, lam, mu, lkey, ukey):
         order = np.argsort(keys[:m], kind="mergesort")  # stable: ties keep the pairs' order
         cm = 0.0  # the virtual interval (-1, 0) in front: the segment's start
         hold = ZERO
-        for r in range(m + 1):
-            if r < m:
-                k = idx[order[r]]
-                L = lam[t, k]
-                if not L > cm:
-                    if mu[t, k] >= cm:
-                        cm = mu[t, k]
-                        hold = ukey[t, k]
-                    continue
-                a, b, g, h = hold, lkey[t, k], cm, L
-            elif cm < 1.0:
-                a, b, g, h = hold, ONE, cm, 1.0
-            else:
-                break
-            if n == cap:
-                cap *= 2
-                row = _grown(row, cap)
-                k1 = _grown(k1, cap)
-                k2 = _grown(k2, cap)
-                lo = _grown(lo, cap)
-                hi = _grown(hi, cap)
-            row[n] = t
-            k1[n] = a
-            k2[n] = b
-            lo[n] = g
-            hi[n] = h
-            n += 1
-            if r < m and mu[t, k] >= cm:
+        for r in range(m):
+            k = idx[order[r]]
+            if lam[t, k] > cm:
+                row[n], k1[n], k2[n], lo[n], hi[n] = t, hold, lkey[t, k], cm, lam[t, k]
+                n += 1
+            if mu[t, k] >= cm:
                 cm = mu[t, k]
                 hold = ukey[t, k]
+        if cm < 1.0:
+            row[n], k1[n], k2[n], lo[n], hi[n] = t, hold, ONE, cm, 1.0
+            n += 1
     return row[:n], k1[:n], k2[:n], lo[:n], hi[:n]
-
-
-@numba.njit(cache=True, nogil=True)
-def _grown(a, cap):
-    out = np.empty(cap, dtype=a.dtype)
-    out[:a.shape[0]] = a
-    return out

@@ -30,7 +30,7 @@ import numpy as np
 
 from .. import warming
 
-__all__ = ["ready", "warm", "kernels", "floats", "ints", "WARM_AFTER"]
+__all__ = ["ready", "warm", "kernels", "floats", "ints", "same_bits", "WARM_AFTER"]
 
 #: seconds of work done the slow way before the kernels are started
 WARM_AFTER = 1.0
@@ -76,6 +76,16 @@ def floats(a) -> np.ndarray:
 def ints(a) -> np.ndarray:
     """``a`` as a kernel takes it: contiguous 64-bit integers (no copy when it already is)."""
     return np.ascontiguousarray(a, dtype=np.int64)
+
+
+def same_bits(*pairs) -> bool:
+    """Are the arrays of each ``(x, y)`` pair the same bit for bit (dtype, shape, every byte: signed
+    zeros and NaN included)? How a kernel is held to its reference."""
+    for x, y in pairs:
+        x, y = np.asarray(x), np.asarray(y)
+        if x.dtype != y.dtype or x.shape != y.shape or x.tobytes() != y.tobytes():
+            return False
+    return True
 
 
 def kernels() -> _Kernels:

@@ -263,8 +263,7 @@ def _contact_segments_numpy(P: PartEdges, E: ObstacleEdges) -> ContactSegments:
 def same_contacts(c: ContactSegments, d: ContactSegments) -> bool:
     """Bit for bit the same contacts in the same order, signed zeros included (the kernel's and
     numpy's, for the self-test and the tests)."""
-    return all(x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
-               for x, y in ((getattr(c, f), getattr(d, f)) for f in ("a", "b", "kind", "pj", "ek")))
+    return compiled.same_bits(*((getattr(c, f), getattr(d, f)) for f in ("a", "b", "kind", "pj", "ek")))
 
 
 def self_test_case(tol: float) -> tuple[PartEdges, ObstacleEdges]:

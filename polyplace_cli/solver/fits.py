@@ -276,10 +276,10 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, disc: tuple[np.ndarray, float], 
             ht, hx = 0.5 * ht, 0.5 * hx
             t = np.concatenate([t - ht, t + ht, t - ht, t + ht])
             x = np.concatenate([x - hx, x - hx, x + hx, x + hx])
-        lo = np.concatenate(sure_t + [t]) - np.concatenate(sure_h + [np.full(len(t), ht)])
-        hi = np.concatenate(sure_t + [t]) + np.concatenate(sure_h + [np.full(len(t), ht)])
-        if len(lo) == 0:
+        mid, half = np.concatenate(sure_t + [t]), np.concatenate(sure_h + [np.full(len(t), ht)])
+        if len(mid) == 0:
             continue
+        lo, hi = mid - half, mid + half
         o = np.argsort(lo, kind="stable")
         lo, hi = np.maximum(lo[o], a), np.minimum(hi[o], b)
         run_lo, run_hi = float(lo[0]), float(hi[0])

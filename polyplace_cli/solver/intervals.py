@@ -312,10 +312,7 @@ def self_test() -> bool:
 def same_parallelograms(p: Parallelograms, q: Parallelograms) -> bool:
     """Bit for bit the same rows, signed zeros included (the kernel's and numpy's, for the self-test
     and the tests)."""
-    def same(x, y):
-        return x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes()
-
-    return all(same(getattr(p, f), getattr(q, f)) for f in ("j", "k", "a", "b", "lo", "hi"))
+    return compiled.same_bits(*((getattr(p, f), getattr(q, f)) for f in ("j", "k", "a", "b", "lo", "hi")))
 
 
 def _free_intervals_numpy(C: ContactSegments, Q: Parallelograms, tol: float, ci, pi) -> FreeIntervals:

@@ -124,19 +124,14 @@ def self_test_cases(seed: int = 0, count: int = 40):
         yield (P2, Q2, Dc, tauc, np.arange(K, dtype=np.int64) * 3, c, s, 1e-14 * 3.0)
 
 
-def _same(x, y) -> bool:
-    return x.dtype == y.dtype and x.shape == y.shape and np.array_equal(x, y, equal_nan=x.dtype.kind == "f") \
-        and (x.dtype.kind != "f" or np.array_equal(np.signbit(x), np.signbit(y)))
-
-
 def self_test() -> bool:
     """Do the compiled evaluation and gaps give numpy's arrays, bit for bit, on the test cases?"""
     k = compiled.kernels()
     for case in self_test_cases():
         want = evaluate_numpy(*case)
         got = k.sweep_evaluate(*(compiled.floats(a) if a.dtype.kind == "f" else a for a in case[:7]), case[7])
-        if not all(_same(np.asarray(x), np.asarray(y)) for x, y in zip(got, want)):
+        if not compiled.same_bits(*zip(got, want)):
             return False
-        if not all(_same(np.asarray(x), np.asarray(y)) for x, y in zip(k.sweep_gaps(*want), gaps_numpy(*want))):
+        if not compiled.same_bits(*zip(k.sweep_gaps(*want), gaps_numpy(*want))):
             return False
     return True
