@@ -10,6 +10,21 @@ rerunning with ``evaluations`` set to that count stops at the same question
 and gives the same layout. Time is read only to decide when to stop, never
 to decide anything else. The time limit covers the constructive pass too;
 ``evaluations=0`` is the constructive pass alone.
+
+Why the replay agrees: it stops at the first check of the budget at its
+count, the timed run at a later one (the first after the deadline), and
+between the two the timed run must change nothing the result is made of.
+So taking a new best layout counts one evaluation (``Search._offer``): a
+squeeze can find its squeezed layout already apart without a single move,
+and a timed run took such a layout after the count its replay stopped at
+(CI, 2026-12-24: the replay 0.125 longer; a clock that advances by one at
+each reading found it at 7 of 30 deadlines, ``test_search_replay``). A
+question the time limit interrupts (one rotating query can take seconds) is
+counted and has no answer; the replay answers it and stops at the next, the
+fixed-angle question that follows every rotating one in the same insert
+(placer.py), so the part stays unplaced either way. (A run stopped before
+its first question reports 0, which as a limit means the constructive pass
+alone: there is nothing to replay.)
 """
 
 from __future__ import annotations

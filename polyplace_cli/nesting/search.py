@@ -198,8 +198,10 @@ class Search:
                                length, improved, self.time_limit, self.evaluation_limit))
 
     def _offer(self, state: LayoutState) -> bool:
+        """Take ``state`` as the best if it is better; taking it counts one evaluation (budget.py)."""
         s = score(state, self.strip)
         if self.best_score is None or less(s, self.best_score, self.tol):
+            self.budget.tick()  # raises when the budget is spent: the best stays as the replay has it
             self.best, self.best_score = state, s
             self._report("search", state, improved=True)
             return True

@@ -1,0 +1,82 @@
+"""A time-limited run replayed with its evaluation count gives the same layout, wherever the time ran out.
+
+The wall clock is replaced by one that advances by one at each reading, so
+that a deadline of ``d`` stops the run at the ``d``-th reading of the budget:
+sweeping ``d`` stops it at every kind of check in turn (a question, a round
+of separator moves, a wait for the kernels, a table build), deterministically.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import replace
+
+
+from polyplace_cli.model import NestOptions, Rotations, Sheet
+from polyplace_cli.nesting import core, nest
+from polyplace_cli.nesting.budget import Budget
+from test_nesting_core import MIXED
+
+STRIP = [Sheet.parse_spec("strip:30")]
+
+
+class Readings:
+    """A clock that reads 1, 2, 3, ...: time is the number of times it was read."""
+
+    def __init__(self):
+        self.t = 0
+
+    def __call__(self) -> float:
+        self.t += 1
+        return float(self.t)
+
+
+def signature(layout):
+    return ([(p.part.name, p.copy, p.x, p.y, p.angle_deg, p.mirrored) for s in layout.sheets for p in s.placements],
+            [(u.part.name, u.copy, u.reason) for u in layout.unplaced])
+
+
+def timed_and_replayed(monkeypatch, parts, options: NestOptions, readings: int):
+    """The run stopped at about the ``readings``-th reading of its clock, and its replay by count."""
+    with monkeypatch.context() as m:
+        m.setattr(core, "Budget", functools.partial(Budget, clock=Readings()))
+        # core takes the write reserve off the limit (and the wall time since the start, about 0)
+        timed = nest(STRIP, parts, replace(options, time_limit=readings / (1 - core._WRITE_RESERVE)))
+    again = nest(STRIP, parts, replace(options, evaluations=timed.evaluations))
+    return timed, again
+
+
+def test_a_squeeze_that_needs_no_move_is_counted_when_taken(monkeypatch):
+    # CI, 2026-12-24: a squeeze whose squeezed layout was already apart (no separator move) was
+    # taken as the best after the count its replay stopped at; the replay came out 0.125 longer.
+    # Deadlines around 1,800 evaluations of this seed hit that at 7 of 30 before the fix.
+    for readings in range(700, 731, 2):
+        timed, again = timed_and_replayed(monkeypatch, MIXED[:2], NestOptions(seed=0), readings)
+        assert timed.evaluations > 1000
+        assert signature(again) == signature(timed), readings
+        assert again.evaluations == timed.evaluations
+
+
+def test_a_rotating_question_the_time_limit_interrupts_leaves_what_its_replay_leaves(monkeypatch):
+    from polyplace_cli.solver import rotation
+    from polyplace_cli.solver.types import Interrupted
+
+    interrupted = []
+    query = rotation.bottom_left_rotating
+
+    def recorded(*args, **kwargs):
+        try:
+            return query(*args, **kwargs)
+        except Interrupted:
+            interrupted.append(1)
+            raise
+
+    monkeypatch.setattr(rotation, "bottom_left_rotating", recorded)
+    # no mirror: the rotating question is followed by one question only, the part at 0 degrees
+    parts = [p.with_changes(mirror=False, quantity=1) for p in MIXED[:2]]
+    for readings in range(2, 150, 7):
+        timed, again = timed_and_replayed(monkeypatch, parts, NestOptions(rotations=Rotations.any()), readings)
+        if timed.evaluations == 0:
+            continue  # stopped before its first question: 0 as a limit is the constructive pass alone
+        assert signature(again) == signature(timed), readings
+    assert len(interrupted) >= 3  # the sweep stopped the run inside rotating questions
