@@ -85,6 +85,42 @@ def test_general_position_agrees_with_shapely(a, b, angle, seed):
     assert np.array_equal(_kernel(a, angle, us, pieces), _oracle(a, angle, us, pieces))
 
 
+def _near_touching(rng):
+    """A piece with edges off any grid, a part, and translations putting one of the part's vertices
+    within rounding of a point of the piece's boundary (on it in exact arithmetic, before rounding)."""
+    ang, r = np.sort(rng.uniform(0, 2 * np.pi, 5)), rng.uniform(3, 6, 5)
+    piece = shapely.Polygon(np.c_[10 + r * np.cos(ang), 7 + r * np.sin(ang)])
+    ang2, r2 = np.sort(rng.uniform(0, 2 * np.pi, 4)), rng.uniform(0.5, 2, 4)
+    part = Shape(np.c_[r2 * np.cos(ang2), r2 * np.sin(ang2)])
+    pv, _, _ = _part_arrays(part, 0.0)
+    ring = np.asarray(piece.exterior.coords)[:-1]
+    e = rng.integers(len(ring), size=200)
+    t = rng.uniform(0, 1, (200, 1))
+    q = ring[e] + t * (ring[(e + 1) % len(ring)] - ring[e])
+    return piece, part, q - pv[rng.integers(len(pv), size=200)]
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_near_touching_agrees_with_shapely(seed):
+    # unfiltered double orientations gave the other answer at 3 % of these translations: a layout
+    # then depended on whether the kernels were ready (a replay by evaluation count differed)
+    piece, part, us = _near_touching(np.random.default_rng(seed))
+    assert np.array_equal(_kernel(part, 0.0, us, [piece]), _oracle(part, 0.0, us, [piece]))
+
+
+def test_near_touching_is_left_to_shapely():
+    # the filter is what makes the answers agree: the kernel itself declines to decide these
+    piece, part, us = _near_touching(np.random.default_rng(5))
+    pv, pnext, pbox = _part_arrays(part, 0.0)
+    fp = FlatPieces([piece])
+    ok, unsure = np.ones(len(us), dtype=bool), np.zeros(len(us), dtype=bool)
+    compiled.kernels().meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend,
+                                 fp.comp, fp.cstart, fp.cend, ok, unsure)
+    assert 0 < unsure.sum() < len(us)
+    assert not (unsure & ~ok).any()  # a row is rejected or left open, never both
+
+
 def test_the_frame_around_a_sheet_is_met_only_outside_it():
     # the container's forbidden piece is a frame with the sheet as its hole
     tol = Tolerance(1e-6)

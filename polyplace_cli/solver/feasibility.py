@@ -147,7 +147,8 @@ class AllowedRegion:
         for _, tree, _, flat_of in self._levels:
             flat = flat_of() if fast else None
             if flat is not None and len(pv) * flat.max_edges <= MAX_PAIR_WORK:
-                meets_any(pv, pnext, pbox, us, flat, ok)
+                meets_any(pv, pnext, pbox, us, flat, ok, tree,
+                          lambda rows: self.placed(part, angle, us[rows]) if polys is None else polys[rows])
             else:  # many edges a pair: shapely's prepared polygons index them
                 if polys is None:
                     polys = self.placed(part, angle, us)

@@ -12,11 +12,17 @@ an edge of the other, or, with no edges meeting, one lies inside the other:
 then a vertex of the part lies in the piece's material, or a vertex of one of
 the piece's components lies in the part's (even-odd over all rings, so a
 piece inside a hole of the part is outside it). The orientation tests are in
-plain doubles, where GEOS's are exact: they can differ only where a vertex
-lies within rounding of an edge, which for an eroded piece is an overlap of
-exactly the allowance, touching by either answer. A rejection here is final;
-an acceptance still goes through the second stage (the checker's rule,
-through shapely) where it is used, and every placement through the checker.
+doubles, filtered: a sign is taken only where the determinant exceeds its
+rounding bound (GEOS's own filter), and a translation where one is too near
+to tell, and decides the answer, is asked of shapely, whose predicates are
+exact. So the answers are GEOS's, and a run gives the same layout whether
+the kernels were ready or not (they become ready in a thread, at a moment
+that depends on the machine: a replay by evaluation count relies on it).
+Unfiltered, a vertex within rounding of an edge got the other answer at 3 %
+of such translations (test_near_touching_agrees_with_shapely). A rejection
+here is final; an acceptance still goes through the second stage (the
+checker's rule, through shapely) where it is used, and every placement
+through the checker.
 """
 
 from __future__ import annotations
@@ -50,6 +56,7 @@ class FlatPieces:
         box = shapely.bounds(geoms).reshape(n, 4) if n else np.zeros((0, 4))
         order = np.argsort(box[:, 0], kind="stable")
         geoms, box = geoms[order], box[order]
+        self.geoms = geoms
         self.box = np.ascontiguousarray(box)
         self.maxw = float((box[:, 2] - box[:, 0]).max()) if n else 0.0
         polys, owner = shapely.get_parts(geoms, return_index=True)
@@ -78,9 +85,37 @@ def _ranges(owner: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def meets_any(pv: np.ndarray, pnext: np.ndarray, pbox: np.ndarray, us: np.ndarray, fp: FlatPieces,
-              ok: np.ndarray) -> None:
+              ok: np.ndarray, tree=None, placed=None) -> None:
     """Set ``ok[k]`` False where the part (vertices ``pv``, edge i from i to ``pnext[i]``, local
-    box ``pbox``) translated by ``us[k]`` meets a piece of ``fp``; rows already False are skipped."""
-    if len(fp.box):
-        compiled.kernels().meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend,
-                                     fp.comp, fp.cstart, fp.cend, ok)
+    box ``pbox``) translated by ``us[k]`` meets a piece of ``fp``; rows already False are skipped.
+
+    Where an orientation is too near to tell in doubles, shapely decides: ``tree`` (an STRtree of
+    the pieces ``fp`` was made of; built here when None) against ``placed(rows)``, the part's
+    polygons at those rows (AllowedRegion.placed when None)."""
+    if not len(fp.box):
+        return
+    unsure = np.zeros(len(us), dtype=bool)
+    if compiled.kernels().meets_any(pv, pnext, pbox, us, fp.box, fp.maxw, fp.seg, fp.estart, fp.eend,
+                                    fp.comp, fp.cstart, fp.cend, ok, unsure):
+        rows = np.flatnonzero(unsure)
+        if tree is None:
+            tree = shapely.STRtree(fp.geoms)
+        polys = placed(rows) if placed is not None else _polygons(pv, pnext, us[rows])
+        hit, _ = tree.query(polys, predicate="intersects")
+        ok[rows[hit]] = False
+
+
+def _polygons(pv: np.ndarray, pnext: np.ndarray, us: np.ndarray) -> np.ndarray:
+    """The part's polygons (rings from ``pnext``, the first the shell) translated by each row of ``us``."""
+    rings, start = [], 0
+    while start < len(pv):
+        end = start
+        while pnext[end] != start:
+            end += 1
+        rings.append(pv[start:end + 1])
+        start = end + 1
+    shells = shapely.linearrings(rings[0][None, :, :] + us[:, None, :])
+    if len(rings) == 1:
+        return shapely.polygons(shells)
+    holes = np.stack([shapely.linearrings(h[None, :, :] + us[:, None, :]) for h in rings[1:]], axis=1)
+    return shapely.polygons(shells, holes)
