@@ -168,6 +168,24 @@ def test_a_time_limited_run_is_reproduced_with_its_evaluation_count(tmp_path):
     assert placements(timed) == placements(again)
 
 
+def test_a_time_limited_run_is_reproduced_by_its_count_in_another_process(tmp_path):
+    # two fresh processes: their own imports, kernel caches and threads (the kernels' switch at a
+    # different question in each is test_search_replay's)
+    parts = _mixed(tmp_path)
+
+    def run(out, *budget):
+        proc = subprocess.run([sys.executable, "-c", "from polyplace_cli.cli import main; main()", "nest",
+                               "strip:30", *parts, *budget, "--out", str(out), "--json"],
+                              capture_output=True, text=True, timeout=120,
+                              env={**os.environ, "POLYPLACE_STRICT": "0"})
+        assert proc.returncode == 0, proc.stderr
+        return json.loads(proc.stdout), json.loads((out / "layout.json").read_text())
+
+    summary, timed = run(tmp_path / "t", "--time-limit", "3")
+    _, again = run(tmp_path / "e", "--evaluations", str(summary["evaluations"]))
+    assert placements(again) == placements(timed)
+
+
 def test_the_json_summary_is_the_library_call(tmp_path):
     import polyplace_cli
     from polyplace_cli.model import NestOptions, Rotations

@@ -12,6 +12,8 @@ import functools
 from dataclasses import replace
 
 
+import pytest
+
 from polyplace_cli.model import NestOptions, Rotations, Sheet
 from polyplace_cli.nesting import core, nest
 from polyplace_cli.nesting.budget import Budget
@@ -80,3 +82,23 @@ def test_a_rotating_question_the_time_limit_interrupts_leaves_what_its_replay_le
             continue  # stopped before its first question: 0 as a limit is the constructive pass alone
         assert signature(again) == signature(timed), readings
     assert len(interrupted) >= 3  # the sweep stopped the run inside rotating questions
+
+
+@pytest.mark.usefixtures("compiled_kernels")
+def test_the_kernels_becoming_ready_at_any_question_changes_no_layout(monkeypatch):
+    # the solver's kernels become ready in a thread, at a moment that depends on the machine: a
+    # timed run and its replay switch from the numpy and shapely references at different questions
+    from polyplace_cli.solver import compiled
+
+    options = NestOptions(evaluations=600, rotations=Rotations.every(4))
+    reference = signature(nest(STRIP, MIXED, options))
+    for switch in (1, 40, 300, 1000):
+        calls = {"n": 0}
+
+        def ready(seconds: float = 0.0) -> bool:
+            calls["n"] += 1
+            return calls["n"] > switch
+
+        monkeypatch.setattr(compiled, "ready", ready)
+        assert signature(nest(STRIP, MIXED, options)) == reference, switch
+        assert calls["n"] > switch  # the switch came inside the run
