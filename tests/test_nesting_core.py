@@ -418,3 +418,55 @@ def test_symmetric_orientations_are_asked_once_and_the_layout_is_the_same(monkey
     for a, b in zip(fewer.placements, every.placements):
         assert a.placed_shape().bounds == pytest.approx(b.placed_shape().bounds, abs=1e-9)
     assert_no_overlap(fewer)
+
+
+def _problem_by_the_rule(shape, container, placed, tol):
+    """The placer's overlap rule computed in full, without its box shortcuts (the oracle)."""
+    from polyplace_cli.solver.feasibility import depths
+
+    p = shape.to_shapely()
+    if depths([p.difference(container.to_shapely())])[0] > tol:
+        return "leaves"
+    if any(depths([p.intersection(q.to_shapely())])[0] > tol for q in placed):
+        return "overlaps"
+    return None
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_overlap_checks_box_shortcuts_give_the_rules_answer(seed):
+    # a box container lets a part inside its box pass without a difference; boxes overlapping by
+    # less than half the tolerance in x or y let a pair pass without an intersection (an overlap
+    # inside a strip w wide is at most w thick); parts here sit within tolerances of each other
+    # and of the sheet's edges, and of an L-shaped sheet (no shortcut) inside its box
+    from polyplace_cli.geometry import Tolerance
+    from polyplace_cli.nesting.budget import Budget
+    from polyplace_cli.nesting.placer import Placer
+
+    tol = 1e-6
+    placer = Placer(Tolerance(tol), Budget())
+    rng = np.random.default_rng(seed)
+    box = Shape.rectangle(0, 0, 10, 10)
+    ell = Shape(np.array([[0, 0], [10, 0], [10, 4], [4, 4], [4, 10], [0, 10]], float))
+    base = Shape.rectangle(0, 0, 3, 2)
+    tri = Shape(np.array([[0, 0], [3, 0], [0, 2]], float))
+    outcomes = set()
+    for _ in range(150):
+        shape = base if rng.random() < 0.5 else tri
+        k = rng.integers(4)
+        steps = rng.choice([-3, -1, -0.4, 0, 0.4, 1, 3], 2) * tol
+        if k == 0:  # against the sheet's left and bottom edges
+            x, y = steps
+        elif k == 1:  # against the right edge
+            x, y = 7 + steps[0], 4 + steps[1]
+        else:  # against a placed copy at (3, 0): flush right of it, or on top of it
+            x, y = (6 + steps[0], steps[1]) if k == 2 else (3 + steps[1], 2 + steps[0])
+        moved = shape.translated(float(x), float(y))
+        placed = (base.translated(3.0, 0.0),)
+        for container in (box, ell):
+            got = placer.problem(moved, container, placed)
+            want = _problem_by_the_rule(moved, container, placed, tol)
+            assert (got is None) == (want is None), (k, steps, container.bounds, got, want)
+            if got is not None:
+                assert ("leaves" in got) == (want == "leaves")
+            outcomes.add(want)
+    assert outcomes == {None, "leaves", "overlaps"}

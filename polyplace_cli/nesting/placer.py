@@ -83,6 +83,7 @@ class Placer:
         self._incremental = IncrementalSolver(tol, part_in_part)
         self._congruence = Congruence(tol.position)
         self._boxes: dict = {}  # sheet piece -> _Boxes of its placed parts
+        self._box_like: dict = {}  # sheet piece -> whether it is exactly its bounding box
         self._distinct: dict = {}  # (shape, orientations) -> those not a translate of an earlier one
         self._rotation_mod = None
 
@@ -214,6 +215,18 @@ class Placer:
             boxes = self._boxes[container] = _Boxes()
         return boxes.meeting(tuple(placed), b)
 
+    def _is_box(self, container: Shape) -> bool:
+        """Is the sheet piece exactly its bounding box (a strip, a WxH sheet)?"""
+        got = self._box_like.get(container)
+        if got is None:
+            x0, y0, x1, y1 = container.bounds
+            v = container.outer
+            corners = {(float(x), float(y)) for x, y in v}
+            got = self._box_like[container] = (
+                not container.holes and corners == {(x0, y0), (x1, y0), (x1, y1), (x0, y1)}
+                and abs(container.area) >= 0.5 * (x1 - x0) * (y1 - y0) > 0)  # not a bow tie
+        return got
+
     def problem(self, shape: Shape, container: Shape, placed: tuple[Shape, ...]) -> str | None:
         """Why ``shape`` is not a valid placement (an overlap deeper than the tolerance), or None."""
         p = shape.to_shapely()
@@ -222,10 +235,17 @@ class Placer:
         # tolerance. The total area against tolerance x outline let a sliver 2.5e-6 thick under a
         # 60 mm part through, which `polyplace check` then refused (corpus: mut-hook-3)
         tol = self.tol.position
-        out = float(depths([p.difference(container.to_shapely())])[0])
-        if out > tol:
-            return f"placement leaves the sheet by depth {out:.3g} (tolerance {tol:.3g}) at {shape.bounds}"
-        for q in self._meeting(container, placed, shape.bounds):
+        b = shape.bounds
+        if not (self._is_box(container) and _box_within(b, container.bounds)):  # else nothing is outside
+            out = float(depths([p.difference(container.to_shapely())])[0])
+            if out > tol:
+                return f"placement leaves the sheet by depth {out:.3g} (tolerance {tol:.3g}) at {b}"
+        for q in self._meeting(container, placed, b):
+            qb = q.bounds
+            if min(b[2], qb[2]) - max(b[0], qb[0]) <= 0.5 * tol or min(b[3], qb[3]) - max(b[1], qb[1]) <= 0.5 * tol:
+                # the overlap lies in a strip of the boxes' overlap, w wide: a piece of it h long
+                # has area at most w h and perimeter at least 2 h, so 2 area / perimeter <= w
+                continue
             qs = (q.without_holes() if not self.part_in_part else q).to_shapely()
             d = float(depths([p.intersection(qs)])[0])
             if d > tol:
@@ -256,6 +276,11 @@ def _candidate(ptype: PartType, o: Orientation, v: FreeVertex, container: int) -
     b = ptype.oriented(o).bounds
     x, y = float(v.x), float(v.y)
     return Candidate(o, x, y, x + b[2], y + b[1], container)
+
+
+def _box_within(a, b) -> bool:
+    """Does box ``a`` lie inside box ``b`` (boundaries included)?"""
+    return b[0] <= a[0] and b[1] <= a[1] and a[2] <= b[2] and a[3] <= b[3]
 
 
 def _boxes_meet(a, b) -> bool:
