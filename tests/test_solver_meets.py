@@ -189,3 +189,27 @@ print(compiled._done >= compiled.WARM_AFTER, compiled.ready(), "numba" in sys.mo
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["True", "True", "True"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(star_polygons(), star_polygons(), st.floats(0, 360), st.floats(1e-3, 0.3), st.sampled_from("xy"))
+def test_an_overlap_inside_a_thin_box_overlap_is_no_thicker_than_it(a, b, angle, w, axis):
+    # feasibility._boxes_thicker and Placer.problem skip a pair whose boxes overlap by w or less in
+    # x or y: the overlap lies in a strip w wide, so its depth (2 area / perimeter) is at most w
+    import shapely.affinity
+
+    from polyplace_cli.solver.feasibility import _boxes_thicker, depths
+
+    pa = shapely.affinity.rotate(a.to_shapely(), angle, origin=(0, 0))
+    pb = b.to_shapely()
+    ba, bb = pa.bounds, pb.bounds
+    # move b so that its box overlaps a's by exactly w along the axis (and is centred on the other)
+    if axis == "x":
+        dx, dy = ba[2] - w - bb[0], (ba[1] + ba[3] - bb[1] - bb[3]) / 2
+    else:
+        dx, dy = (ba[0] + ba[2] - bb[0] - bb[2]) / 2, ba[3] - w - bb[1]
+    pb = shapely.affinity.translate(pb, dx, dy)
+    d = depths([pa.intersection(pb)])[0]
+    assert d <= w * (1 + 1e-9)
+    ai, bi = _boxes_thicker(np.array([pa]), np.array([0]), np.array([pb]), np.array([0]), 1.0001 * w)
+    assert len(ai) == 0  # skipped, as its depth allows

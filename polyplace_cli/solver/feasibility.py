@@ -161,6 +161,8 @@ class AllowedRegion:
             for level, tree, raw, _ in self._levels:
                 qi, ti = tree.query(near, predicate="dwithin", distance=reach)
                 if len(qi):
+                    qi, ti = _boxes_thicker(near, qi, raw, ti, 0.5 * self.tol.position)
+                if len(qi):
                     thick = depths(shapely.intersection(near[qi], raw[ti])) > self.tol.position
                     ok[idx[qi[thick]]] = False
         return ok
@@ -229,6 +231,16 @@ def _part_arrays(part: Shape, angle: float):
         nxt[starts[1:] - 1] = starts[:-1]
         got = per[angle] = (pv, nxt.astype(np.int64), np.concatenate([pv.min(axis=0), pv.max(axis=0)]))
     return got
+
+
+def _boxes_thicker(a, ai: np.ndarray, b, bi: np.ndarray, w: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs ``(a[ai[k]], b[bi[k]])`` whose boxes overlap by more than ``w`` in x and in y: the
+    others' overlap lies in a strip at most ``w`` wide, and a piece of it h long has area at most
+    ``w h`` and perimeter at least ``2 h``, so its depth (2 area / perimeter) is at most ``w``."""
+    ba, bb = shapely.bounds(a[ai]), shapely.bounds(b[bi])
+    keep = ((np.minimum(ba[:, 2], bb[:, 2]) - np.maximum(ba[:, 0], bb[:, 0]) > w)
+            & (np.minimum(ba[:, 3], bb[:, 3]) - np.maximum(ba[:, 1], bb[:, 1]) > w))
+    return ai[keep], bi[keep]
 
 
 def depths(geoms) -> np.ndarray:
