@@ -199,8 +199,9 @@ def main(argv=None) -> int:
         ok = "–" if a.no_check else check(lay)
         ref = nfp_blf(path, a.repeat) if strip and not a.no_peers else {"error": "strip packer only" if not strip else "not run"}
         rows.append((name, lay, secs, ok, ref))
-        print(f"{name:12s} constructive {pct(density(lay))} {describe(lay)} {secs:.3f} s check={ok} | "
-              f"nfp_blf {pct(ref.get('density'))} {ref.get('seconds', 0):.3f} s {ref.get('error', '')}", flush=True)
+        ratio = f" time ratio {secs / ref['seconds']:.2f}x" if ref.get("seconds") else ""
+        print(f"{name:12s} constructive {pct(density(lay))} {describe(lay)} {secs:.4f} s check={ok} | "
+              f"nfp_blf {pct(ref.get('density'))} {ref.get('seconds', 0):.4f} s {ref.get('error', '')}{ratio}", flush=True)
         for T in a.time_limit:
             lay_t, secs_t = run_ours(path, time_limit=T, seed=a.seed)
             ok_t = "–" if a.no_check else check(lay_t)
