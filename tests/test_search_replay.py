@@ -38,13 +38,13 @@ def signature(layout):
             [(u.part.name, u.copy, u.reason) for u in layout.unplaced])
 
 
-def timed_and_replayed(monkeypatch, parts, options: NestOptions, readings: int):
+def timed_and_replayed(monkeypatch, parts, options: NestOptions, readings: int, sheets=STRIP):
     """The run stopped at about the ``readings``-th reading of its clock, and its replay by count."""
     with monkeypatch.context() as m:
         m.setattr(core, "Budget", functools.partial(Budget, clock=Readings()))
         # core takes the write reserve off the limit (and the wall time since the start, about 0)
-        timed = nest(STRIP, parts, replace(options, time_limit=readings / (1 - core._WRITE_RESERVE)))
-    again = nest(STRIP, parts, replace(options, evaluations=timed.evaluations))
+        timed = nest(sheets, parts, replace(options, time_limit=readings / (1 - core._WRITE_RESERVE)))
+    again = nest(sheets, parts, replace(options, evaluations=timed.evaluations))
     return timed, again
 
 
@@ -57,6 +57,15 @@ def test_a_squeeze_that_needs_no_move_is_counted_when_taken(monkeypatch):
         assert timed.evaluations > 1000
         assert signature(again) == signature(timed), readings
         assert again.evaluations == timed.evaluations
+
+
+def test_a_search_over_sheets_is_replayed_wherever_it_stops(monkeypatch):
+    # sheets, not a strip: no squeezes, and the first part on an empty sheet is answered from memory
+    # without a question (Engine._best_on); 0 of 130 deadlines up to 2,600 evaluations disagreed
+    sheets = [Sheet.parse_spec("30x30")]
+    for readings in range(150, 1000, 85):
+        timed, again = timed_and_replayed(monkeypatch, MIXED, NestOptions(seed=0), readings, sheets)
+        assert signature(again) == signature(timed), readings
 
 
 def test_a_rotating_question_the_time_limit_interrupts_leaves_what_its_replay_leaves(monkeypatch):
