@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import tempfile
@@ -234,7 +235,7 @@ def faults(tmp: Path, runs: int, limits: list[float]) -> dict:
     import subprocess
 
     inst = _instance(tmp)
-    res: dict = {"instance": " ".join(Path(a).name for a in inst)}
+    res: dict = {"instance": " ".join(Path(a).name for a in inst), "load": os.getloadavg()[0]}
     # time limit: the whole process's wall clock against the limit
     rows = []
     for limit in limits:
@@ -248,6 +249,24 @@ def faults(tmp: Path, runs: int, limits: list[float]) -> dict:
                      "within": wall <= limit + max(1.0, 0.05 * limit)})
         print("time limit", rows[-1], flush=True)
     res["time_limit"] = rows
+    # replay: each time-limited run again in a fresh process with --evaluations set to its count
+    # (the kernels become ready at another question there, the time runs out nowhere)
+    def placements(o):
+        d = json.loads((o / "layout.json").read_text())
+        return [p for sh in d["sheets"] for p in sh["placements"]], d["unplaced"]
+
+    replays = []
+    for r in rows:
+        if r["evaluations"] is None:
+            continue
+        out = tmp / f"re{r['limit']}"
+        t0 = time.monotonic()
+        run = corpus.run_cli(["nest", *inst, "--evaluations", str(r["evaluations"]), "--out", str(out), "--json"],
+                             r["limit"] + 900, env={"POLYPLACE_STRICT": "0"})
+        replays.append({"limit": r["limit"], "evaluations": r["evaluations"], "wall": round(time.monotonic() - t0, 2),
+                        "same": run.returncode in (0, 1) and placements(out) == placements(tmp / f"tl{r['limit']}")})
+        print("replay", replays[-1], flush=True)
+    res["replay"] = replays
     # determinism: `runs` runs, same seed and --evaluations
     parts = corpus.random_instance(tmp / "det", seed=3, n_types=6)
     outs = []
@@ -303,9 +322,9 @@ def faults(tmp: Path, runs: int, limits: list[float]) -> dict:
 def faults_markdown(f: dict) -> str:
     tl = f["time_limit"]
     d = f["determinism"]
-    lines = [f"`python benchmarks/bench_robustness.py --faults` ({time.strftime('%Y-%m-%d')}, 2 cores shared with "
-             f"other engineers' jobs). Instance: `{f['instance']}` (shirts: 99 parts; the constructive pass alone "
-             "takes about 1-2 s here).", "",
+    lines = [f"`python benchmarks/bench_robustness.py --faults` ({time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, "
+             f"load average {f.get('load', float('nan')):.1f} at the start). Instance: `{f['instance']}` (shirts: 99 "
+             "parts).", "",
              "**Time limit** (INTERFACE.md: within max(1 s, 5 %)): wall clock of the whole `polyplace nest` process, "
              "Python's start included, and the `seconds` it reports:", "",
              "| --time-limit s | wall s | reported s | evaluations | within max(1 s, 5 %) |", "|---:|---:|---:|---:|---|"]
@@ -318,7 +337,13 @@ def faults_markdown(f: dict) -> str:
               "kernel's start time of the process, so Python's start and the imports count against the limit; "
               "before, they ran 2-3 s outside it on a loaded machine), and a limit shorter than the constructive "
               "pass ends it, the parts not reached listed as unplaced (exit 1).", "",
-              f"**Determinism**: {d['runs']} runs of `nest strip:150` on 6 random part types (seed 7, "
+              "**Replay**: each of those runs again, in a fresh process, with `--evaluations` set to the count it "
+              "reported (README: it reproduces the layout; the solver's kernels become ready in a thread at a "
+              "moment of each process's own):", "",
+              "| --time-limit s | evaluations | replay wall s | placements and unplaced the same |", "|---:|---:|---:|---|"]
+    lines += [f"| {r['limit']:g} | {r['evaluations']} | {r['wall']:.2f} | {'yes' if r['same'] else '**no**'} |"
+              for r in f.get("replay", [])]
+    lines += ["", f"**Determinism**: {d['runs']} runs of `nest strip:150` on 6 random part types (seed 7, "
               "`--evaluations 400`, `--rotations 8`, `--spacing 1`):", "",
               "| runs | layout.json equal (timing aside) | SVG equal | DXF byte-equal | DXF equal but for ezdxf's stamps |",
               "|---:|---:|---:|---:|---:|",
