@@ -351,8 +351,8 @@ def faults_markdown(f: dict) -> str:
               "", "Before 92a3cdb no two DXF files were equal (ezdxf's $TDCREATE/$TDUPDATE, random GUIDs and an "
               "`ezdxf @ <time>` string); now they are byte for byte "
               "(`test_same_seed_and_evaluations_give_the_same_dxf_bytes`).", "",
-              "**Ctrl+C** on `nest` with `--time-limit 600`, sent 12 s in, then a second "
-              "one after the gap given (two benchmarks shared the machine, so the pass was not always done at 12 s: exit 1, the rest listed as unplaced):", "",
+              "**Ctrl+C** on `nest` with `--time-limit 600`, sent 12 s in (searching by then), then a second "
+              "one after the gap given:", "",
               "| second SIGINT after s | exit | s to exit | said so | layout.json | check | temporaries left | traceback |",
               "|---|---:|---:|---|---|---|---|---|"]
     for t in f["sigint"]:
