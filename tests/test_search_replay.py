@@ -17,7 +17,7 @@ import pytest
 from polyplace_cli.model import NestOptions, Rotations, Sheet
 from polyplace_cli.nesting import core, nest
 from polyplace_cli.nesting.budget import Budget
-from test_nesting_core import MIXED
+from test_nesting_core import MIXED, signature
 
 STRIP = [Sheet.parse_spec("strip:30")]
 
@@ -31,11 +31,6 @@ class Readings:
     def __call__(self) -> float:
         self.t += 1
         return float(self.t)
-
-
-def signature(layout):
-    return ([(p.part.name, p.copy, p.x, p.y, p.angle_deg, p.mirrored) for s in layout.sheets for p in s.placements],
-            [(u.part.name, u.copy, u.reason) for u in layout.unplaced])
 
 
 def timed_and_replayed(monkeypatch, parts, options: NestOptions, readings: int, sheets=STRIP):

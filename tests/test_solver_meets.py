@@ -38,7 +38,7 @@ def grid_regions(draw, cells: int = 6):
 def _kernel(part: Shape, angle: float, us: np.ndarray, pieces) -> np.ndarray:
     pv, pnext, pbox = _part_arrays(part, angle)
     ok = np.ones(len(us), dtype=bool)
-    meets_any(pv, pnext, pbox, us, FlatPieces(pieces), ok)
+    meets_any(pv, pnext, pbox, us, FlatPieces(pieces), ok, lambda rows: AllowedRegion.placed(part, angle, us[rows]))
     return ~ok
 
 

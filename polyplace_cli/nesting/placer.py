@@ -243,9 +243,7 @@ class Placer:
         for q in self._meeting(container, placed, b):
             qb = q.bounds
             if min(b[2], qb[2]) - max(b[0], qb[0]) <= 0.5 * tol or min(b[3], qb[3]) - max(b[1], qb[1]) <= 0.5 * tol:
-                # the overlap lies in a strip of the boxes' overlap, w wide: a piece of it h long
-                # has area at most w h and perimeter at least 2 h, so 2 area / perimeter <= w
-                continue
+                continue  # no overlap thicker than tol/2 fits there (feasibility._boxes_thicker's lemma)
             qs = (q.without_holes() if not self.part_in_part else q).to_shapely()
             d = float(depths([p.intersection(qs)])[0])
             if d > tol:

@@ -144,11 +144,14 @@ class AllowedRegion:
         pv, pnext, pbox = _part_arrays(part, angle)
         fast = compiled.ready(3e-4 + 1e-5 * len(us))  # shapely's cost, measured
         polys = None
+
+        def placed_at(rows):  # for the rows the kernel leaves to shapely
+            return self.placed(part, angle, us[rows]) if polys is None else polys[rows]
+
         for _, tree, _, flat_of in self._levels:
             flat = flat_of() if fast else None
             if flat is not None and len(pv) * flat.max_edges <= MAX_PAIR_WORK:
-                meets_any(pv, pnext, pbox, us, flat, ok, tree,
-                          lambda rows: self.placed(part, angle, us[rows]) if polys is None else polys[rows])
+                meets_any(pv, pnext, pbox, us, flat, ok, placed_at, tree)
             else:  # many edges a pair: shapely's prepared polygons index them
                 if polys is None:
                     polys = self.placed(part, angle, us)

@@ -42,8 +42,10 @@ def self_test() -> bool:
     """Does the compiled kernel tell a square meeting a square from one apart?"""
     square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
     ok = np.ones(3, dtype=bool)
-    meets_any(square, np.array([1, 2, 3, 0], dtype=np.int64), np.array([0.0, 0.0, 1.0, 1.0]),
-              np.array([(0.5, 0.5), (3.0, 3.0), (1.0, 0.0)]), FlatPieces([shapely.box(0.0, 0.0, 1.0, 1.0)]), ok)
+    us = np.array([(0.5, 0.5), (3.0, 3.0), (1.0, 0.0)])
+    meets_any(square, np.array([1, 2, 3, 0], dtype=np.int64), np.array([0.0, 0.0, 1.0, 1.0]), us,
+              FlatPieces([shapely.box(0.0, 0.0, 1.0, 1.0)]), ok,
+              lambda rows: shapely.polygons(square[None, :, :] + us[rows][:, None, :]))
     return ok.tolist() == [False, True, False]
 
 
@@ -85,13 +87,13 @@ def _ranges(owner: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def meets_any(pv: np.ndarray, pnext: np.ndarray, pbox: np.ndarray, us: np.ndarray, fp: FlatPieces,
-              ok: np.ndarray, tree=None, placed=None) -> None:
+              ok: np.ndarray, placed, tree=None) -> None:
     """Set ``ok[k]`` False where the part (vertices ``pv``, edge i from i to ``pnext[i]``, local
     box ``pbox``) translated by ``us[k]`` meets a piece of ``fp``; rows already False are skipped.
 
-    Where an orientation is too near to tell in doubles, shapely decides: ``tree`` (an STRtree of
-    the pieces ``fp`` was made of; built here when None) against ``placed(rows)``, the part's
-    polygons at those rows (AllowedRegion.placed when None)."""
+    Where an orientation is too near to tell in doubles, shapely decides: ``placed(rows)``, the
+    part's polygons at those rows of ``us`` (AllowedRegion.placed), against ``tree``, an STRtree of
+    the pieces ``fp`` was made of (built here when None)."""
     if not len(fp.box):
         return
     unsure = np.zeros(len(us), dtype=bool)
@@ -100,22 +102,5 @@ def meets_any(pv: np.ndarray, pnext: np.ndarray, pbox: np.ndarray, us: np.ndarra
         rows = np.flatnonzero(unsure)
         if tree is None:
             tree = shapely.STRtree(fp.geoms)
-        polys = placed(rows) if placed is not None else _polygons(pv, pnext, us[rows])
-        hit, _ = tree.query(polys, predicate="intersects")
+        hit, _ = tree.query(placed(rows), predicate="intersects")
         ok[rows[hit]] = False
-
-
-def _polygons(pv: np.ndarray, pnext: np.ndarray, us: np.ndarray) -> np.ndarray:
-    """The part's polygons (rings from ``pnext``, the first the shell) translated by each row of ``us``."""
-    rings, start = [], 0
-    while start < len(pv):
-        end = start
-        while pnext[end] != start:
-            end += 1
-        rings.append(pv[start:end + 1])
-        start = end + 1
-    shells = shapely.linearrings(rings[0][None, :, :] + us[:, None, :])
-    if len(rings) == 1:
-        return shapely.polygons(shells)
-    holes = np.stack([shapely.linearrings(h[None, :, :] + us[:, None, :]) for h in rings[1:]], axis=1)
-    return shapely.polygons(shells, holes)

@@ -630,7 +630,6 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
         if stop is not None and stop():
             raise Interrupted("bottom_left_rotating: stopped")
         cd = contacts[i]
-        arcs = cd.arcs(lo, hi, tol.angle)
         if best.best is not None:
             # a margin well past the ties the objective accepts (xtol, and the face candidates' 1e-6)
             x = best.best[0]
@@ -638,7 +637,9 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             cd = _within(builder, cd, float(bounds[i]) - cd.x_lower, x + margin)
             if cd is None:
                 continue
-            arcs = _arcs_within(builder, cd, arcs, x + margin, best.hull)
+            arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + margin, best.hull)
+        else:
+            arcs = cd.arcs(lo, hi, tol.angle)  # the direction test's: restricting ξ keeps them
         # and to the angles where the part's disc may be clear of everything somewhere along it, as
         # long as that cuts: where the disc is clear nearly everywhere it is only a cost
         if discs.useful():
