@@ -213,3 +213,49 @@ def test_an_overlap_inside_a_thin_box_overlap_is_no_thicker_than_it(a, b, angle,
     assert d <= w * (1 + 1e-9)
     ai, bi = _boxes_thicker(np.array([pa]), np.array([0]), np.array([pb]), np.array([0]), 1.0001 * w)
     assert len(ai) == 0  # skipped, as its depth allows
+
+
+def _distances(pieces, x, y):
+    """The kernel's distances to ``pieces`` (the rows it leaves undecided marked), and shapely's."""
+    fp = FlatPieces(pieces)
+    d = np.full(len(x), np.inf)
+    unsure = np.zeros(len(x), dtype=bool)
+    compiled.kernels().distances(compiled.floats(x), compiled.floats(y), fp.box, fp.seg, fp.estart, fp.eend, d,
+                                 unsure)
+    want = np.min([shapely.distance(shapely.points(x, y), g) for g in pieces], axis=0)
+    return d, unsure, want
+
+
+@settings(max_examples=60, deadline=None)
+@given(grid_regions(), star_polygons(), st.integers(0, 2**31 - 1))
+def test_the_distance_kernel_is_shapelys_to_the_bit(region, star, seed):
+    # the disc cuts of the rotating solver branch on these distances: the same doubles as GEOS's
+    # make the same cuts whether the kernels were ready or not. Points anywhere, on the pieces'
+    # vertices and edges, inside holes and in the material
+    rng = np.random.default_rng(seed)
+    pieces = [region, shapely.buffer(star.translated(3, 2).to_shapely(), -0.05)]
+    pieces = [p for p in pieces if not p.is_empty]
+    V = np.concatenate([shapely.get_coordinates(p) for p in pieces])
+    mid = (V[:-1] + V[1:]) / 2
+    x = np.concatenate([rng.uniform(-3, 10, 400), V[:, 0], mid[:, 0], V[:, 0] + 1e-12])
+    y = np.concatenate([rng.uniform(-3, 10, 400), V[:, 1], mid[:, 1], V[:, 1]])
+    d, unsure, want = _distances(pieces, x, y)
+    sure = ~unsure
+    assert np.array_equal(d[sure], want[sure])
+    assert (d[unsure] <= 1e-9).all()  # undecided only within rounding of an edge
+
+
+def test_a_point_within_rounding_of_an_edge_is_left_to_shapely():
+    # on a slanted edge (off any grid) inside or outside is a rounding's difference: the kernel
+    # declines, AllowedRegion.distances asks shapely, and the answers are GEOS's
+    region = AllowedRegion(ObstacleSet(None, (Shape([(0.1, 0.3), (7.3, 1.7), (2.9, 6.1)]),), True), Tolerance(1e-9))
+    ring = shapely.get_coordinates(region.pieces[0].exterior)
+    k = int(np.argmax(np.hypot(*(ring[1:] - ring[:-1]).T)))  # the longest edge, slanted
+    t = np.linspace(0.01, 0.99, 500)[:, None]
+    pts = ring[k] + t * (ring[k + 1] - ring[k])
+    x, y = pts[:, 0], pts[:, 1]
+    d, unsure, want = _distances(region.pieces, x, y)
+    assert unsure.any()
+    assert np.array_equal(d[~unsure], want[~unsure])
+    assert np.array_equal(region.distances(x, y), want)
+    assert np.array_equal(region.distances(x, y), region._distances_shapely(x, y))

@@ -163,3 +163,72 @@ def meets_any(pv, pnext, pbox, us, box, maxw, seg, estart, eend, comp, cstart, c
             unsure[k] = True
             count += 1
     return count
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _to_point(px, py, ax, ay):
+    dx = px - ax
+    dy = py - ay
+    return np.sqrt(dx * dx + dy * dy)
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _to_segment(px, py, ax, ay, bx, by):
+    """The distance from (px, py) to the segment a-b by GEOS's formula (Distance::pointToSegment:
+    the projection's ratio r, then |s| L), operation for operation, so the same double."""
+    if ax == bx and ay == by:
+        return _to_point(px, py, ax, ay)
+    len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
+    r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / len2
+    if r <= 0.0:
+        return _to_point(px, py, ax, ay)
+    if r >= 1.0:
+        return _to_point(px, py, bx, by)
+    s = ((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / len2
+    return abs(s) * np.sqrt(len2)
+
+
+@numba.njit(cache=True, nogil=True)
+def distances(px, py, box, seg, estart, eend, out, unsure):
+    """``out[k]`` lowered to the distance from point k to the nearest piece (0 inside one), as
+    GEOS measures it: 0 in a piece's material (even-odd over its rings), else the least distance
+    to its edges. ``unsure[k]`` True where the even-odd rule is too near a piece's edge to tell (the
+    point within rounding of it; the caller asks shapely). Returns how many are unsure."""
+    n = len(box)
+    count = 0
+    for k in range(len(px)):
+        x, y = px[k], py[k]
+        best = out[k]
+        undecided = False
+        for p in range(n):
+            if best == 0.0:
+                break
+            gx = max(box[p, 0] - x, x - box[p, 2], 0.0)
+            gy = max(box[p, 1] - y, y - box[p, 3], 0.0)
+            inbox = gx == 0.0 and gy == 0.0
+            # the box's distance is a lower bound of the piece's: a piece clearly farther is skipped
+            # (by a margin past rounding, so that the least computed distance is never skipped)
+            if not inbox and np.sqrt(gx * gx + gy * gy) > best * (1.0 + 1e-9):
+                continue
+            inside = False
+            near = False
+            for i in range(estart[p], eend[p]):
+                ax, ay, bx, by = seg[i, 0], seg[i, 1], seg[i, 2], seg[i, 3]
+                d = _to_segment(x, y, ax, ay, bx, by)
+                if d < best:
+                    best = d
+                if inbox:
+                    c = _crosses(x, y, ax, ay, bx, by)
+                    if c == UNSURE:
+                        near = True
+                    elif c == YES:
+                        inside = not inside
+            if inbox and not near and inside:
+                best = 0.0
+            elif near:
+                undecided = True
+        out[k] = best
+        if undecided and best > 0.0:
+            unsure[k] = True
+            count += 1
+    return count

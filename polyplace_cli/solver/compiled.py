@@ -1,7 +1,8 @@
 """The solver's compiled kernels (numba): used once ready, imported and compiled in a thread.
 
-Seven loops of the solver are compiled: the first stage of the feasibility test
-(meets.py), the contacts of a part with obstacle edges (contacts.py), the
+Eight loops of the solver are compiled: the first stage of the feasibility test
+and the distances of points to its forbidden pieces (meets.py; the rotating solver's
+disc cuts, fits.py, measure them by the hundred thousand), the contacts of a part with obstacle edges (contacts.py), the
 forbidden parallelograms of edge pairs, the free intervals of contacts and the
 pairs of boxes they are made of (intervals.py), and under rotation a contact's
 constraints evaluated at many angles and the gaps they leave (rotation_eval.py). Each has its
@@ -45,6 +46,7 @@ class _Kernels:
         from . import _contacts_kernel, _intervals_kernel, _meets_kernel, _sweep_kernel
 
         self.meets_any = _meets_kernel.meets_any
+        self.distances = _meets_kernel.distances
         self.contact_segments = _contacts_kernel.contact_segments
         self.free_intervals = _intervals_kernel.free_intervals
         self.box_pairs = _intervals_kernel.box_pairs

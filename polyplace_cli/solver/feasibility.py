@@ -122,7 +122,29 @@ class AllowedRegion:
         return [e for level, *_ in self._levels for e, _ in level]
 
     def distances(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        """Per point ``(x[i], y[i])``: its distance to the nearest eroded piece (0 inside one)."""
+        """Per point ``(x[i], y[i])``: its distance to the nearest eroded piece (0 inside one).
+
+        GEOS's distances (shapely's nearest-neighbour query) or, once the kernels are ready, the
+        same doubles from a loop over the pieces' edges (meets.py): GEOS's formula operation for
+        operation, a point too near an edge for the even-odd rule to tell left to shapely. 5 µs a
+        point through the tree, a tenth of it compiled: on a hide of baldacci1 the disc cuts of a
+        rotating question asked 650,000 points (3.5 s of its 15 s)."""
+        x = compiled.floats(np.ravel(x))
+        y = compiled.floats(np.ravel(y))
+        if compiled.ready(2e-5 + 5e-6 * len(x)):  # shapely's cost, measured on a hide
+            d = np.full(len(x), np.inf)
+            unsure = np.zeros(len(x), dtype=bool)
+            asked = 0
+            for _, _, _, flat_of in self._levels:
+                fp = flat_of()
+                asked += compiled.kernels().distances(x, y, fp.box, fp.seg, fp.estart, fp.eend, d, unsure)
+            if asked:  # within rounding of an edge, inside or not is shapely's to say
+                rows = np.flatnonzero(unsure & (d > 0))
+                d[rows] = self._distances_shapely(x[rows], y[rows])
+            return d
+        return self._distances_shapely(x, y)
+
+    def _distances_shapely(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         pts = shapely.points(x, y)
         d = np.full(len(pts), np.inf)
         for _, tree, _, _ in self._levels:

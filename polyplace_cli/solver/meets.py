@@ -23,6 +23,12 @@ of such translations (test_near_touching_agrees_with_shapely). A rejection
 here is final; an acceptance still goes through the second stage (the
 checker's rule, through shapely) where it is used, and every placement
 through the checker.
+
+The same flat arrays give the distances of points to the pieces
+(``AllowedRegion.distances``, which the rotating solver's disc cuts branch
+on): GEOS's point-to-segment formula, the same operations in the same order,
+so the same doubles, and 0 in a piece's material by the same filtered even-odd
+rule, a point too near an edge to tell left to shapely.
 """
 
 from __future__ import annotations
@@ -39,14 +45,23 @@ MAX_PAIR_WORK = 1 << 16
 
 
 def self_test() -> bool:
-    """Does the compiled kernel tell a square meeting a square from one apart?"""
+    """Does the compiled kernel tell a square meeting a square from one apart, and measure a point's
+    distance to a piece as GEOS does?"""
     square = np.array([(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)])
     ok = np.ones(3, dtype=bool)
     us = np.array([(0.5, 0.5), (3.0, 3.0), (1.0, 0.0)])
     meets_any(square, np.array([1, 2, 3, 0], dtype=np.int64), np.array([0.0, 0.0, 1.0, 1.0]), us,
               FlatPieces([shapely.box(0.0, 0.0, 1.0, 1.0)]), ok,
               lambda rows: shapely.polygons(square[None, :, :] + us[rows][:, None, :]))
-    return ok.tolist() == [False, True, False]
+    if ok.tolist() != [False, True, False]:
+        return False
+    # and the distances: in the material, in a hole, outside, on an edge; GEOS's doubles exactly
+    holed = shapely.Polygon([(0, 0), (4, 0), (4, 3), (0, 3)], [[(1, 1), (2.5, 1), (1, 2.2)]])
+    x, y = np.array([0.5, 1.3, 5.0, 4.0, -0.3]), np.array([0.5, 1.2, 4.0, 1.0, 1.7])
+    fp = FlatPieces([holed])
+    d, unsure = np.full(len(x), np.inf), np.zeros(len(x), dtype=bool)
+    compiled.kernels().distances(x, y, fp.box, fp.seg, fp.estart, fp.eend, d, unsure)
+    return not unsure.any() and compiled.same_bits((d, shapely.distance(shapely.points(x, y), holed)))
 
 
 class FlatPieces:
