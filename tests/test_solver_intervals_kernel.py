@@ -128,3 +128,39 @@ def test_the_kernels_order_by_contact_then_key_is_two_stable_sorts(n, n_c, seed)
     want = b1[np.argsort(contact[b1], kind="mergesort")]
     got = _intervals_kernel._by_contact_then(sel, contact, key, n_c)
     assert np.array_equal(got, want)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 300), st.integers(1, 80), st.integers(0, 2**32 - 1))
+def test_the_roots_merge_order_is_lexsort(n, n_idx, seed):
+    # trig's merge of roots sorts (form, angle) pairs: the kernel must give np.lexsort's order,
+    # ties in their order, NaN last, runs of any length
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, n_idx, n).astype(np.int64)
+    key = rng.integers(0, 5, n).astype(float)
+    key[rng.random(n) < 0.05] = np.nan
+    key = np.where(rng.random(n) < 0.5, rng.uniform(0, 6.3, n), key)  # ties, and distinct angles
+    got = compiled.kernels().order_by_index_then(idx, key)
+    assert np.array_equal(got, np.lexsort((key, idx)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 400), st.integers(0, 2**32 - 1))
+def test_the_roots_are_the_same_with_the_kernels_and_without(n, seed):
+    # cs and trig2 roots, double ones included, merged through the kernel or through lexsort
+    from polyplace_cli.solver import trig
+
+    rng = np.random.default_rng(seed)
+    f = rng.normal(size=(n, 3))
+    f[: n // 4, 2] = np.hypot(f[: n // 4, 0], f[: n // 4, 1])  # tangent: double roots
+    k = rng.normal(size=(n, 5))
+    k[: n // 5] = trig.cs_product(f[: n // 5], f[: n // 5])  # squares: double roots
+    with_kernels = trig.cs_roots(f), trig.trig2_roots(k)
+    ready = compiled.ready
+    try:
+        compiled.ready = lambda seconds=0.0: False
+        without = trig.cs_roots(f), trig.trig2_roots(k)
+    finally:
+        compiled.ready = ready
+    for (a, b), (c, d) in zip(with_kernels, without):
+        assert compiled.same_bits((a, c), (b, d))

@@ -82,6 +82,17 @@ def _by_contact_then(sel, contact, key, n_c):
 
 
 @numba.njit(cache=True, nogil=True)
+def order_by_index_then(idx, key):
+    """``np.lexsort((key, idx))`` for indices ``idx >= 0`` in short runs (the roots of one form):
+    by index, then key, ties in their order, NaN last. trig's merge of roots sorted 15,000 at a
+    time this way, a tenth of a rotating question."""
+    n = len(idx)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    return _by_contact_then(np.arange(n), idx, key, idx.max() + 1)
+
+
+@numba.njit(cache=True, nogil=True)
 def free_intervals(A, B, Qa, Qb, ci, pi, tol):
     """intervals.free_intervals on contacts ``A + ξ (B - A)`` and parallelograms (Qa, Qb) = (Q.a, Q.b),
     the pairs given: (contact, x0, x1, end0, end1, then per examined row: contact, parallelogram,

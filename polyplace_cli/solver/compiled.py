@@ -50,6 +50,7 @@ class _Kernels:
         self.contact_segments = _contacts_kernel.contact_segments
         self.free_intervals = _intervals_kernel.free_intervals
         self.box_pairs = _intervals_kernel.box_pairs
+        self.order_by_index_then = _intervals_kernel.order_by_index_then
         self.parallelograms = _intervals_kernel.parallelograms
         self.sweep_evaluate = _sweep_kernel.evaluate
         self.sweep_gaps = _sweep_kernel.gaps

@@ -290,7 +290,7 @@ def _free_intervals_compiled(C: ContactSegments, Q: Parallelograms, tol: float, 
 
 def self_test() -> bool:
     """Do the compiled kernels answer the small case of contacts.self_test_case as numpy and shapely
-    do, bit for bit?"""
+    do, bit for bit, and order roots as lexsort does?"""
     from .contacts import contact_segments, self_test_case
 
     tol = 1e-6
@@ -306,7 +306,12 @@ def self_test() -> bool:
     a, b = _free_intervals_numpy(C, Q, tol, ci, pi), _free_intervals_compiled(C, Q, tol, ci, pi)
     same = [np.array_equal(getattr(a, f), getattr(b, f)) for f in
             ("contact", "x0", "x1", "end0", "end1", "pair_contact", "pair_parallelogram", "pair_alpha", "pair_beta")]
-    return a.count > 0 and all(same) and len(ci) > 0 and np.array_equal(ci, kci) and np.array_equal(pi, kpi)
+    # trig's merge of roots: by form, then angle, ties in their order, NaN last
+    idx = np.array([3, 1, 3, 0, 1, 3, 0], dtype=np.int64)
+    th = np.array([0.5, np.nan, 0.5, 2.0, 0.1, 0.2, 1.0])
+    merged = np.array_equal(compiled.kernels().order_by_index_then(idx, th), np.lexsort((th, idx)))
+    return (merged and a.count > 0 and all(same) and len(ci) > 0 and np.array_equal(ci, kci)
+            and np.array_equal(pi, kpi))
 
 
 def same_parallelograms(p: Parallelograms, q: Parallelograms) -> bool:

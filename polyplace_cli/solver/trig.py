@@ -37,6 +37,7 @@ import math
 import numpy as np
 
 from ..geometry import ANGLE_TOLERANCE
+from . import compiled
 
 __all__ = [
     "TWO_PI",
@@ -153,7 +154,10 @@ def _merge_indexed(idx: np.ndarray, th: np.ndarray, tol: float) -> tuple[np.ndar
     if idx.size == 0:
         return idx, th
     th = normalize_angle(th)
-    order = np.lexsort((th, idx))
+    if compiled.ready(5e-6 + 7e-8 * idx.size):  # lexsort's cost, measured
+        order = compiled.kernels().order_by_index_then(compiled.ints(idx), compiled.floats(th))
+    else:
+        order = np.lexsort((th, idx))
     idx, th = idx[order], th[order]
     keep = np.ones(idx.size, dtype=bool)
     keep[1:] = (idx[1:] != idx[:-1]) | (np.diff(th) > tol)
