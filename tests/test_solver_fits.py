@@ -211,7 +211,7 @@ def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_con
         arcs = [(a, b) for a, b in cd.arcs(0.0, 2 * math.pi, tol.angle) if b > a + tol.angle]
         if not arcs:
             continue
-        kept = fits.disc_arcs(allowed, cd, arcs, (centre, r))
+        kept = fits.disc_arcs(allowed, cd, arcs, [(centre, r)])
         th = np.concatenate([np.linspace(a, b, 721) for a, b in arcs])
         xi = np.linspace(0, 1, 41)
         T, X = np.meshgrid(th, xi, indexing="ij")
@@ -228,6 +228,53 @@ def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_con
         kept_total += sum(b - a for a, b in kept)
         full_total += sum(b - a for a, b in arcs)
     assert kept_total < 0.7 * full_total
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.sampled_from([rect(0, 0, 4, 0.6), rect(0, 0, 2, 2)]) | st.builds(star, st.integers(3, 7), st.floats(0.3, 1.0),
+                                                                         st.floats(1.2, 3.0)))
+def test_the_probe_discs_lie_inside_the_part_far_apart(shape):
+    c0, r0 = fits.inscribed_disc(shape)
+    discs = fits.probe_discs(shape)
+    assert discs[0][1] == r0 and np.array_equal(discs[0][0], c0)
+    poly = shape.to_shapely()
+    for i, (c, r) in enumerate(discs):
+        assert r >= fits.PROBE_FLOOR * r0 - 1e-12
+        # the disc (a polygon inscribed in it, a hair smaller) inside the part
+        assert poly.buffer(1e-9).contains(shapely.Point(c).buffer(r * (1 - 1e-6), quad_segs=64))
+        for c2, _ in discs[:i]:
+            assert np.hypot(*(c - c2)) >= r0 - 1e-12
+    assert len(discs) <= 1 + fits.PROBES
+
+
+def test_the_discs_together_keep_every_angle_where_the_part_is_feasible():
+    """With all the probe discs, disc_arcs still keeps every angle where the part itself has a
+    feasible placement along the contact (sampled), and it cuts more than the one disc did."""
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    part = rect(0, 0, 2.4, 0.7)  # long: its middle disc is clear where its ends are not
+    container = rect(0, 0, 6, 4)
+    placed = (rect(1.2, 1.0, 2.4, 2.6), star(3, 0.4, 0.9, 0.3, 4.5, 1.2), rect(3.4, 2.8, 6, 4))
+    obs, allowed = _allowed(container, placed)
+    tol = Tolerance.for_bounds(container.bounds)
+    discs = fits.probe_discs(part)
+    assert len(discs) > 1
+    builder = ContactBuilder(part, obs, tol)
+    one = many = 0.0
+    for cd in builder.contacts():
+        arcs = [(a, b) for a, b in cd.arcs(0.0, 2 * math.pi, tol.angle) if b > a + tol.angle]
+        if not arcs:
+            continue
+        kept = fits.disc_arcs(allowed, cd, arcs, discs)
+        one += sum(b - a for a, b in fits.disc_arcs(allowed, cd, arcs, discs[:1]))
+        many += sum(b - a for a, b in kept)
+        xi = np.linspace(0, 1, 21)
+        for a, b in arcs:
+            for t in np.linspace(a, b, 61):
+                u = cd.position(np.full(len(xi), t), xi)
+                if allowed.contains(part, float(t), u, exact=False).any():
+                    assert any(lo - 1e-12 <= t <= hi + 1e-12 for lo, hi in kept), (cd.contact, t)
+    assert many < one
 
 
 def test_the_disc_cut_is_asked_no_more_where_it_cuts_nothing():

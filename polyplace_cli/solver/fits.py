@@ -33,7 +33,13 @@ the disc's centre moves Lipschitz in (θ, ξ), so the angles where it comes
 nearer a piece than its radius for every ξ hold no feasible placement and
 are not swept. On the hide above, a part that fits nowhere (the disc and
 segments fit, the part does not) took 33.6 s, now 4.4 s; one that fits, 34.1 s,
-now 8.4 s, with the same answer.
+now 8.4 s, with the same answer. The part holds more discs than its largest
+(:func:`probe_discs`: four more, far apart, at least 0.6 of its radius), all
+at once wherever it is placed: a cell of (θ, ξ) where any one of them is not
+clear holds no feasible placement. Together they cut where the one disc
+cannot (a long part's middle is clear of a piece its ends reach): on 21
+rotating questions of a baldacci1 nest, the same 21 answers bit for bit in
+51 s instead of 164 s, questions proving no place 10-12 times faster.
 """
 
 from __future__ import annotations
@@ -47,7 +53,7 @@ import shapely
 from ..geometry import Shape
 from .feasibility import OVERLAP_ALLOWANCE, AllowedRegion
 
-__all__ = ["inscribed_radius", "probes", "holds", "fits_nowhere"]
+__all__ = ["inscribed_radius", "probes", "holds", "fits_nowhere", "probe_discs", "disc_arcs"]
 
 #: cells examined at most; past it the question is left to the solver (the part may fit)
 MAX_CELLS = 200_000
@@ -63,6 +69,11 @@ DISC_DEPTH = 5
 #: per part shape (by identity, while it lives): its inscribed disc, and its probes
 _DISCS: "weakref.WeakKeyDictionary[Shape, tuple]" = weakref.WeakKeyDictionary()
 _PROBES: "weakref.WeakKeyDictionary[Shape, list]" = weakref.WeakKeyDictionary()
+_PROBE_DISCS: "weakref.WeakKeyDictionary[Shape, list]" = weakref.WeakKeyDictionary()
+
+#: discs :func:`disc_arcs` is given besides the inscribed one, and the least radius of one (of its)
+PROBES = 4
+PROBE_FLOOR = 0.6
 
 
 def inscribed_disc(shape: Shape) -> tuple[np.ndarray, float]:
@@ -230,35 +241,84 @@ def _extents(lo_i, hi_i, lo_j, hi_j) -> np.ndarray:
     return np.hypot(hi_i - lo_i + 1, hi_j - lo_j + 1)
 
 
-def disc_arcs(allowed: AllowedRegion, cd, arcs, disc: tuple[np.ndarray, float], max_cells: int = 1024):
-    """The parts of a contact's ``arcs`` where the part's disc ``(centre, radius)`` may be as far
-    from every eroded piece as its radius, somewhere along the contact.
+def probe_discs(shape: Shape, extra: int = PROBES, floor: float = PROBE_FLOOR,
+                grid: int = 48) -> list[tuple[np.ndarray, float]]:
+    """Discs inside ``shape``, ``(centre, radius)``: :func:`inscribed_disc` first, then up to
+    ``extra`` more far apart, each of radius at least ``floor`` times its. Placed anywhere, the part
+    holds them all at once, so a placement is feasible only where every one is clear of the eroded
+    pieces by its radius: together they tell where the part cannot be far better than the one
+    disc, which a long part's middle leaves free where its ends are not.
 
-    At angle θ and ξ on the contact the disc's centre is at
+    The centres are points of a ``grid`` over the part's box, inside it, chosen one by one the
+    farthest from those already chosen (while at least the first disc's radius away); each radius
+    is the centre's distance to the part's boundary (GEOS's). None but the first for an outline
+    crossing itself (radius 0: its inside is not to be trusted). Memoized per shape."""
+    got = _PROBE_DISCS.get(shape)
+    if got is not None:
+        return got
+    c0, r0 = inscribed_disc(shape)
+    got = [(c0, r0)] if r0 > 0 else []
+    if r0 > 0 and extra > 0:
+        poly = shape.to_shapely()
+        x0, y0, x1, y1 = poly.bounds
+        gx, gy = np.meshgrid(np.linspace(x0, x1, grid), np.linspace(y0, y1, grid))
+        P = np.column_stack([gx.ravel(), gy.ravel()])
+        pts = shapely.points(P)
+        inside = shapely.contains(poly, pts)
+        P, pts = P[inside], pts[inside]
+        clear = shapely.distance(pts, poly.boundary)
+        keep = clear >= floor * r0
+        P, clear = P[keep], clear[keep]
+        apart = np.hypot(*(P - c0).T)
+        for _ in range(extra):
+            if len(P) == 0:
+                break
+            i = int(np.argmax(apart))
+            if apart[i] < r0:
+                break
+            centre = P[i].copy()
+            centre.setflags(write=False)
+            got.append((centre, float(clear[i])))
+            apart = np.minimum(apart, np.hypot(*(P - centre).T))
+    _PROBE_DISCS[shape] = got
+    return got
+
+
+def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, float]], max_cells: int = 1024):
+    """The parts of a contact's ``arcs`` where each of the part's ``discs`` ``(centre, radius)`` may
+    be as far from every eroded piece as its radius, at one place along the contact.
+
+    At angle θ and ξ on the contact a disc's centre is at
     ``w = U0 + R(U1 + c) + ξ (e + R f)``, Lipschitz in θ with ``|U1 + c + ξ f|`` (at most
     the larger at ξ = 0 and 1) and in ξ with ``|e| + |f|``; its distance to the pieces is
-    then Lipschitz too, and a branch and bound over (θ, ξ) cells drops the cells where it
-    stays below the radius. The angles of the cells left are kept, merged into arcs.
+    then Lipschitz too, and a branch and bound over (θ, ξ) cells drops the cells where some
+    disc's distance stays below its radius. The angles of the cells left are kept, merged into
+    arcs. On a hide of baldacci1 the inscribed disc alone left 331 of 2,739 radians of arcs to
+    sweep (2,046 of 2,962 contacts none) in a question proving no place; with four more discs
+    (probe_discs) none, and the question took 1.3 s instead of 10.
     """
-    centre, r = disc
-    if r <= 0 or not arcs:
+    discs = [(c, r) for c, r in discs if r > 0]
+    if not discs or not arcs:
         return arcs
-    a1 = cd.U1 + centre
-    L_t = max(float(np.hypot(*a1)), float(np.hypot(*(a1 + cd.f))))
+    C = np.array([c for c, _ in discs])
+    R = np.array([r for _, r in discs])[:, None]
+    A1 = cd.U1[None, :] + C  # (k, 2)
+    L_t = np.maximum(np.hypot(A1[:, 0], A1[:, 1]), np.hypot(A1[:, 0] + cd.f[0], A1[:, 1] + cd.f[1]))[:, None]
     L_x = float(np.hypot(*cd.e) + np.hypot(*cd.f))
-    scale = float(np.abs(cd.U0).max() + np.abs(a1).max() + np.abs(cd.e).max() + np.abs(cd.f).max()) + r
+    scale = float(np.abs(cd.U0).max() + np.abs(A1).max() + np.abs(cd.e).max() + np.abs(cd.f).max() + R.max())
     slack = 1e-9 * scale
 
     def where(t, x):
-        c, s = np.cos(t), np.sin(t)
-        wx = cd.U0[0] + c * a1[0] - s * a1[1] + x * (cd.e[0] + c * cd.f[0] - s * cd.f[1])
-        wy = cd.U0[1] + s * a1[0] + c * a1[1] + x * (cd.e[1] + s * cd.f[0] + c * cd.f[1])
-        return allowed.distances(wx, wy)
+        c, s = np.cos(t)[None, :], np.sin(t)[None, :]
+        ex, ey = cd.e[0] + c * cd.f[0] - s * cd.f[1], cd.e[1] + s * cd.f[0] + c * cd.f[1]
+        wx = cd.U0[0] + c * A1[:, :1] - s * A1[:, 1:] + x[None, :] * ex
+        wy = cd.U0[1] + s * A1[:, :1] + c * A1[:, 1:] + x[None, :] * ey
+        return allowed.distances(wx.ravel(), wy.ravel()).reshape(wx.shape)
 
     out = []
     for a, b in arcs:
-        nt = max(1, math.ceil((b - a) * L_t / r))
-        nx = max(1, math.ceil(L_x / r))
+        nt = max(1, math.ceil(float(((b - a) * L_t / R).max())))
+        nx = max(1, math.ceil(float((L_x / R).max())))
         ht, hx = 0.5 * (b - a) / nt, 0.5 / nx
         gt, gx = np.meshgrid(a + (2 * np.arange(nt) + 1) * ht, (2 * np.arange(nx) + 1) * hx)
         t, x = gt.ravel(), gx.ravel()
@@ -266,8 +326,8 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, disc: tuple[np.ndarray, float], 
         for _ in range(DISC_DEPTH):
             g = where(t, x)
             reach = L_t * ht + L_x * hx + slack
-            live = g + reach >= r
-            sure = live & (g - reach >= r)
+            live = (g + reach >= R).all(axis=0)
+            sure = live & (g - reach >= R).all(axis=0)
             sure_t.append(t[sure])
             sure_h.append(np.full(int(sure.sum()), ht))
             t, x = t[live & ~sure], x[live & ~sure]

@@ -34,7 +34,7 @@ import shapely
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from .feasibility import AllowedRegion
-from .fits import disc_arcs, fits_nowhere, inscribed_disc
+from .fits import disc_arcs, fits_nowhere, probe_discs
 from .fixed import FixedAngleSolver
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_slice import assemble_slice
@@ -591,7 +591,8 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     Each contact is swept only where it could: its segment cut to the ξ
     (:func:`_within`) and its arcs to the angles (:func:`_arcs_within`) where
     the bound allows the incumbent to be beaten, and to those where the part's
-    inscribed disc may be clear of every forbidden piece (:func:`fits.disc_arcs`).
+    inscribed disc and a few more inside it may all be clear of every forbidden piece
+    (:func:`fits.disc_arcs`).
     A part whose disc or long segments fit no free point is answered at once
     (:func:`fits.fits_nowhere`).
 
@@ -605,8 +606,8 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     allowed = AllowedRegion(obstacles, tol)
     if fits_nowhere(part, allowed):  # the part holds a disc or a segment no free point does
         return None
-    disc = inscribed_disc(part)
-    discs = _CutRate()
+    discs = probe_discs(part)
+    cut_rate = _CutRate()
     builder = ContactBuilder(part, obstacles, tol)
     contacts = builder.contacts()
     if not contacts:
@@ -640,12 +641,12 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + margin, best.hull)
         else:
             arcs = cd.arcs(lo, hi, tol.angle)  # the direction test's: restricting ξ keeps them
-        # and to the angles where the part's disc may be clear of everything somewhere along it, as
-        # long as that cuts: where the disc is clear nearly everywhere it is only a cost
-        if discs.useful():
+        # and to the angles where the part's discs may all be clear of everything at one place along
+        # it, as long as that cuts: where they are clear nearly everywhere it is only a cost
+        if cut_rate.useful():
             before = arcs
-            arcs = disc_arcs(allowed, cd, arcs, disc)
-            discs.count(before, arcs)
+            arcs = disc_arcs(allowed, cd, arcs, discs)
+            cut_rate.count(before, arcs)
         faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop, arcs)
         best.consider_faces(faces, allowed)
         for theta, x, y, cs in verts:
