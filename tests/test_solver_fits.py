@@ -286,3 +286,24 @@ def test_the_disc_cut_is_asked_no_more_where_it_cuts_nothing():
         idle.count([(0.0, 1.0)], [(0.0, 0.95)])
         busy.count([(0.0, 1.0)], [(0.0, 0.3), (0.6, 0.8)])
     assert not idle.useful() and busy.useful()
+
+
+@pytest.mark.usefixtures("compiled_kernels")
+@settings(max_examples=60, deadline=None)
+@given(st.integers(1, 400), st.integers(1, 30), st.integers(0, 2**32 - 1))
+def test_the_cluster_kernel_labels_as_the_propagation_does(n, side, seed):
+    # 'fits nowhere' measures the clusters of cells that may hold a far point: the union-find
+    # kernel must give each cell its cluster's least cell, as the numpy propagation does
+    from polyplace_cli.solver import compiled
+
+    rng = np.random.default_rng(seed)
+    cells = np.unique(rng.integers(0, side, (n, 2)), axis=0)
+    i, j = cells[:, 0], cells[:, 1]
+    got = fits._clusters(i, j)
+    ready = compiled.ready
+    try:
+        compiled.ready = lambda seconds=0.0: False
+        want = fits._clusters(i, j)
+    finally:
+        compiled.ready = ready
+    assert np.array_equal(got, want)

@@ -1,8 +1,9 @@
 """The solver's compiled kernels (numba): used once ready, imported and compiled in a thread.
 
-Eight loops of the solver are compiled: the first stage of the feasibility test
+Nine loops of the solver are compiled: the first stage of the feasibility test
 and the distances of points to its forbidden pieces (meets.py; the rotating solver's
-disc cuts, fits.py, measure them by the hundred thousand), the contacts of a part with obstacle edges (contacts.py), the
+disc cuts, fits.py, measure them by the hundred thousand), the clusters of
+cells of fits.py's 'fits nowhere', the contacts of a part with obstacle edges (contacts.py), the
 forbidden parallelograms of edge pairs, the free intervals of contacts and the
 pairs of boxes they are made of (intervals.py), and under rotation a contact's
 constraints evaluated at many angles and the gaps they leave (rotation_eval.py). Each has its
@@ -43,10 +44,11 @@ _done = 0.0  # estimated seconds of work done the slow way so far
 
 class _Kernels:
     def __init__(self):
-        from . import _contacts_kernel, _intervals_kernel, _meets_kernel, _sweep_kernel
+        from . import _contacts_kernel, _fits_kernel, _intervals_kernel, _meets_kernel, _sweep_kernel
 
         self.meets_any = _meets_kernel.meets_any
         self.distances = _meets_kernel.distances
+        self.cluster_labels = _fits_kernel.cluster_labels
         self.contact_segments = _contacts_kernel.contact_segments
         self.free_intervals = _intervals_kernel.free_intervals
         self.box_pairs = _intervals_kernel.box_pairs
@@ -103,10 +105,11 @@ def warm() -> None:
     """Import and compile (or load) the kernels now, in this thread, check them against their
     references on small cases, and mark them ready if they agree."""
     from .contacts import self_test as contacts_ok
+    from .fits import self_test as fits_ok
     from .intervals import self_test as intervals_ok
     from .meets import self_test as meets_ok
     from .rotation_eval import self_test as sweep_ok
 
     kernels()
-    if meets_ok() and intervals_ok() and contacts_ok() and sweep_ok():
+    if meets_ok() and intervals_ok() and contacts_ok() and sweep_ok() and fits_ok():
         _READY.set()

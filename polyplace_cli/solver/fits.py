@@ -34,12 +34,13 @@ nearer a piece than its radius for every ξ hold no feasible placement and
 are not swept. On the hide above, a part that fits nowhere (the disc and
 segments fit, the part does not) took 33.6 s, now 4.4 s; one that fits, 34.1 s,
 now 8.4 s, with the same answer. The part holds more discs than its largest
-(:func:`probe_discs`: four more, far apart, at least 0.6 of its radius), all
-at once wherever it is placed: a cell of (θ, ξ) where any one of them is not
-clear holds no feasible placement. Together they cut where the one disc
-cannot (a long part's middle is clear of a piece its ends reach): on 21
-rotating questions of a baldacci1 nest, the same 21 answers bit for bit in
-51 s instead of 164 s, questions proving no place 10-12 times faster.
+(:func:`probe_discs`: four more, far apart and large, each at least 0.3 of
+its radius), all at once wherever it is placed: a cell of (θ, ξ) where any
+one of them is not clear holds no feasible placement. Together they cut where
+the one disc cannot (a long part's middle is clear of a piece its ends
+reach): on 21 rotating questions of a baldacci1 nest, the same 21 answers bit
+for bit in 26 s instead of 164 s, questions proving no place up to 25 times
+faster.
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ import numpy as np
 import shapely
 
 from ..geometry import Shape
+from . import compiled
 from .feasibility import OVERLAP_ALLOWANCE, AllowedRegion
 
 __all__ = ["inscribed_radius", "probes", "holds", "fits_nowhere", "probe_discs", "disc_arcs"]
@@ -71,9 +73,11 @@ _DISCS: "weakref.WeakKeyDictionary[Shape, tuple]" = weakref.WeakKeyDictionary()
 _PROBES: "weakref.WeakKeyDictionary[Shape, list]" = weakref.WeakKeyDictionary()
 _PROBE_DISCS: "weakref.WeakKeyDictionary[Shape, list]" = weakref.WeakKeyDictionary()
 
-#: discs :func:`disc_arcs` is given besides the inscribed one, and the least radius of one (of its)
+#: discs :func:`disc_arcs` is given besides the inscribed one, and the least radius of one (of its).
+#: Chosen on recorded hide questions: 0.6 found no second disc in a part with one wide end (6.9 s
+#: to prove no place, 0.9 s with 0.3); the farthest alone (not weighed by radius) cut less
 PROBES = 4
-PROBE_FLOOR = 0.6
+PROBE_FLOOR = 0.3
 
 
 def inscribed_disc(shape: Shape) -> tuple[np.ndarray, float]:
@@ -212,6 +216,14 @@ def _clusters(i: np.ndarray, j: np.ndarray) -> np.ndarray:
         A.append(np.flatnonzero(hit))
         B.append(order[pos[hit]])
     A, B = np.concatenate(A), np.concatenate(B)
+    if compiled.ready(2e-6 * n):  # the propagation's cost, measured (it repeats with the clusters' length)
+        return compiled.kernels().cluster_labels(A.astype(np.int64), B.astype(np.int64), n)
+    return _labels_numpy(A, B, n)
+
+
+def _labels_numpy(A: np.ndarray, B: np.ndarray, n: int) -> np.ndarray:
+    """Per cell of ``n``, the least cell of its cluster (cells ``A[k]`` and ``B[k]`` joined): the least
+    label propagated to a fixed point. The compiled kernel's reference."""
     labels = np.arange(n)
     while True:
         new = labels.copy()
@@ -221,6 +233,12 @@ def _clusters(i: np.ndarray, j: np.ndarray) -> np.ndarray:
         if np.array_equal(new, labels):
             return labels
         labels = new
+
+
+def self_test() -> bool:
+    """Does the compiled kernel label the clusters of a few cells as the propagation does?"""
+    A, B = np.array([0, 2, 5, 4], dtype=np.int64), np.array([3, 5, 6, 1], dtype=np.int64)
+    return np.array_equal(compiled.kernels().cluster_labels(A, B, 8), _labels_numpy(A, B, 8))
 
 
 def _span(i, j, labels):
@@ -249,9 +267,9 @@ def probe_discs(shape: Shape, extra: int = PROBES, floor: float = PROBE_FLOOR,
     pieces by its radius: together they tell where the part cannot be far better than the one
     disc, which a long part's middle leaves free where its ends are not.
 
-    The centres are points of a ``grid`` over the part's box, inside it, chosen one by one the
-    farthest from those already chosen (while at least the first disc's radius away); each radius
-    is the centre's distance to the part's boundary (GEOS's). None but the first for an outline
+    The centres are points of a ``grid`` over the part's box, inside it, chosen one by one for the
+    most of (distance to the nearest chosen) x (radius), at least the first disc's radius from
+    every chosen one; each radius is the centre's distance to the part's boundary (GEOS's). None but the first for an outline
     crossing itself (radius 0: its inside is not to be trusted). Memoized per shape."""
     got = _PROBE_DISCS.get(shape)
     if got is not None:
@@ -271,11 +289,11 @@ def probe_discs(shape: Shape, extra: int = PROBES, floor: float = PROBE_FLOOR,
         P, clear = P[keep], clear[keep]
         apart = np.hypot(*(P - c0).T)
         for _ in range(extra):
-            if len(P) == 0:
+            # far from the discs chosen and large: both make a disc cut where the others do not
+            value = np.where(apart >= r0, apart * clear, -1.0)
+            if len(P) == 0 or value.max() < 0:
                 break
-            i = int(np.argmax(apart))
-            if apart[i] < r0:
-                break
+            i = int(np.argmax(value))
             centre = P[i].copy()
             centre.setflags(write=False)
             got.append((centre, float(clear[i])))
