@@ -84,7 +84,7 @@ def main() -> None:
     compiled.warm()  # loaded (or compiled) before timing, as a long nest has them
     warming.join_all()
     asked = questions(files[0], a.questions)
-    print(f"| # | hide vertices | parts on it | part vertices | answer (angle, rad) | s |")
+    print("| # | hide vertices | parts on it | part vertices | answer (angle, rad) | s |")
     print("|---:|---:|---:|---:|---|---:|")
     for i, q in enumerate(asked, 1):
         ans = "none" if q["answer"] is None else f"{q['angle']:.6f}"

@@ -1,12 +1,14 @@
 """The solver's compiled kernels (numba): used once ready, imported and compiled in a thread.
 
-Nine loops of the solver are compiled: the first stage of the feasibility test
-and the distances of points to its forbidden pieces (meets.py; the rotating solver's
-disc cuts, fits.py, measure them by the hundred thousand), the clusters of
-cells of fits.py's 'fits nowhere', the contacts of a part with obstacle edges (contacts.py), the
-forbidden parallelograms of edge pairs, the free intervals of contacts and the
-pairs of boxes they are made of (intervals.py), and under rotation a contact's
-constraints evaluated at many angles and the gaps they leave (rotation_eval.py). Each has its
+Ten loops of the solver are compiled: the first stage of the feasibility test
+and the distances of points to its forbidden pieces (meets.py; the rotating
+solver's disc cuts, fits.py, measure them by the hundred thousand), the
+contacts of a part with obstacle edges (contacts.py), the forbidden
+parallelograms of edge pairs, the free intervals of contacts and the pairs of
+boxes they are made of (intervals.py), and under rotation a contact's
+constraints evaluated at many angles and the gaps they leave
+(rotation_eval.py), the order in which trig.py merges roots, and the clusters
+of cells of fits.py's 'fits nowhere'. Each has its
 numpy or shapely version beside it, which answers until the kernels are
 ready and stays the reference the tests hold them to.
 
