@@ -397,8 +397,9 @@ class _Best:
                 # along a curve may be there, between two samples, so those angles are samples too
                 inner = f.theta_lo + np.mod(self.breaks - f.theta_lo, 2 * math.pi)
                 thetas = np.union1d(np.linspace(f.theta_lo, f.theta_hi, 9), inner[inner < f.theta_hi])
+            ends = [f.segment(t) for t in thetas]
             for side, curve in ((0, f.low), (1, f.up)):
-                pts = np.array([f.segment(t)[side] for t in thetas])
+                pts = np.array([e[side] for e in ends])
                 ox, oy = self.objective(thetas, pts[:, 0], pts[:, 1])
                 i = int(np.argmin(ox))
                 cands.append((float(ox[i]), float(oy[i]), f, side, thetas, i))
@@ -410,7 +411,7 @@ class _Best:
             if len(thetas) > 1:
                 theta = self._refine(f, side, thetas[max(i - 1, 0)], thetas[min(i + 1, len(thetas) - 1)])
             for t in {float(thetas[i]), float(theta)}:
-                p = f.segment(t)[side]
+                p = f.end(t, side)
                 curve = f.low if side == 0 else f.up
                 contacts = (f.contact,) + ((curve.contact,) if curve.contact is not None else ())
                 self.offer(t, p[0], p[1], contacts, check is not None)
@@ -419,7 +420,7 @@ class _Best:
         g = (math.sqrt(5) - 1) / 2
 
         def obj(t):
-            p = f.segment(t)[side]
+            p = f.end(t, side)
             return float(self.objective(t, p[0], p[1])[0][0])
 
         c, d = b - g * (b - a), a + g * (b - a)

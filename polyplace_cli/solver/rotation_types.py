@@ -104,13 +104,21 @@ class Face:
         y = self.U0[1] + s * self.U1[0] + c * self.U1[1] + xi * (self.e[1] + s * self.f[0] + c * self.f[1])
         return np.stack([x, y], axis=-1)
 
-    def segment(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
-        """The cross-section at ``theta``: the segment of placements, low end first."""
+    def _ends(self, theta: float) -> tuple[float, float]:
         lo = float(np.clip(self.low.value(theta), 0.0, 1.0))
         hi = float(np.clip(self.up.value(theta), 0.0, 1.0))
         if lo > hi:  # an exact fit: the two unshrunk sides crossed by less than the tolerance
             lo = hi = 0.5 * (lo + hi)
+        return lo, hi
+
+    def segment(self, theta: float) -> tuple[np.ndarray, np.ndarray]:
+        """The cross-section at ``theta``: the segment of placements, low end first."""
+        lo, hi = self._ends(theta)
         return self.position(theta, lo), self.position(theta, hi)
+
+    def end(self, theta: float, side: int) -> np.ndarray:
+        """``segment(theta)[side]``, the other end not computed."""
+        return self.position(theta, self._ends(theta)[side])
 
     def contains_angle(self, theta: float, atol: float) -> bool:
         """Is ``theta`` (taken modulo 2π: the same placements) in the face's angle range?"""
