@@ -192,25 +192,30 @@ def test_an_outline_crossing_itself_gets_no_probes():
     assert not fits.fits_nowhere(bow, allowed)
 
 
-def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_contact():
-    """disc_arcs leaves out of a contact's sweep the angles where the part's disc, wherever it is along
-    the contact, comes nearer an eroded piece than its radius: at every angle where a dense sampling
-    of ξ finds the disc's centre that far, the angle is kept; and on a crowded sheet it does cut."""
+def _crowded_contacts(part):
+    """(allowed region, contact, its arcs) of ``part`` on a crowded 6 x 4 sheet, every contact whose
+    direction-test arcs are not empty."""
     from polyplace_cli.solver.rotation_contacts import ContactBuilder
 
-    part = rect(0, 0, 1.6, 1.0)
     container = rect(0, 0, 6, 4)
     placed = (rect(1.2, 1.0, 2.4, 2.6), star(3, 0.4, 0.9, 0.3, 4.5, 1.2), rect(3.4, 2.8, 6, 4))
     obs, allowed = _allowed(container, placed)
     tol = Tolerance.for_bounds(container.bounds)
+    for cd in ContactBuilder(part, obs, tol).contacts():
+        arcs = [(a, b) for a, b in cd.arcs(0.0, 2 * math.pi, tol.angle) if b > a + tol.angle]
+        if arcs:
+            yield allowed, cd, arcs
+
+
+def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_contact():
+    """disc_arcs leaves out of a contact's sweep the angles where the part's disc, wherever it is along
+    the contact, comes nearer an eroded piece than its radius: at every angle where a dense sampling
+    of ξ finds the disc's centre that far, the angle is kept; and on a crowded sheet it does cut."""
+    part = rect(0, 0, 1.6, 1.0)
     centre, r = fits.inscribed_disc(part)
     assert r == pytest.approx(0.5, rel=2e-3)
-    builder = ContactBuilder(part, obs, tol)
     kept_total = full_total = 0.0
-    for cd in builder.contacts():
-        arcs = [(a, b) for a, b in cd.arcs(0.0, 2 * math.pi, tol.angle) if b > a + tol.angle]
-        if not arcs:
-            continue
+    for allowed, cd, arcs in _crowded_contacts(part):
         kept = fits.disc_arcs(allowed, cd, arcs, [(centre, r)])
         th = np.concatenate([np.linspace(a, b, 721) for a, b in arcs])
         xi = np.linspace(0, 1, 41)
@@ -250,21 +255,11 @@ def test_the_probe_discs_lie_inside_the_part_far_apart(shape):
 def test_the_discs_together_keep_every_angle_where_the_part_is_feasible():
     """With all the probe discs, disc_arcs still keeps every angle where the part itself has a
     feasible placement along the contact (sampled), and it cuts more than the one disc did."""
-    from polyplace_cli.solver.rotation_contacts import ContactBuilder
-
     part = rect(0, 0, 2.4, 0.7)  # long: its middle disc is clear where its ends are not
-    container = rect(0, 0, 6, 4)
-    placed = (rect(1.2, 1.0, 2.4, 2.6), star(3, 0.4, 0.9, 0.3, 4.5, 1.2), rect(3.4, 2.8, 6, 4))
-    obs, allowed = _allowed(container, placed)
-    tol = Tolerance.for_bounds(container.bounds)
     discs = fits.probe_discs(part)
     assert len(discs) > 1
-    builder = ContactBuilder(part, obs, tol)
     one = many = 0.0
-    for cd in builder.contacts():
-        arcs = [(a, b) for a, b in cd.arcs(0.0, 2 * math.pi, tol.angle) if b > a + tol.angle]
-        if not arcs:
-            continue
+    for allowed, cd, arcs in _crowded_contacts(part):
         kept = fits.disc_arcs(allowed, cd, arcs, discs)
         one += sum(b - a for a, b in fits.disc_arcs(allowed, cd, arcs, discs[:1]))
         many += sum(b - a for a, b in kept)
