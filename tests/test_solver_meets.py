@@ -259,3 +259,22 @@ def test_a_point_within_rounding_of_an_edge_is_left_to_shapely():
     assert np.array_equal(d[~unsure], want[~unsure])
     assert np.array_equal(region.distances(x, y), want)
     assert np.array_equal(region.distances(x, y), region._distances_shapely(x, y))
+
+
+def test_pieces_of_thousands_of_edges_have_their_distances_from_shapely(monkeypatch):
+    # the kernel walks every edge of the frame for every point: a sheet of 3,000 edges is left to
+    # shapely's tree, and the answers are the same either way
+    from polyplace_cli.solver import feasibility
+
+    t = np.linspace(0, 2 * np.pi, 3000, endpoint=False)
+    sheet = Shape(np.c_[50 + 40 * np.cos(t), 50 + 40 * np.sin(t)])
+    region = AllowedRegion(ObstacleSet(sheet, (rect(40, 40, 60, 60),), True), Tolerance(1e-6))
+    x, y = np.random.default_rng(3).uniform(0, 100, (2, 500))
+    calls = []
+    real = compiled.kernels().distances
+    monkeypatch.setattr(compiled.kernels(), "distances", lambda *a: calls.append(1) or real(*a))
+    got = region.distances(x, y)
+    assert not calls
+    assert np.array_equal(got, region._distances_shapely(x, y))
+    monkeypatch.setattr(feasibility, "_DISTANCE_EDGES", 10_000)
+    assert np.array_equal(region.distances(x, y), got) and calls

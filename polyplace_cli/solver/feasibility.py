@@ -51,6 +51,9 @@ OVERLAP_ALLOWANCE = 4.0
 #: placed copies of the part made at once by a test, counted in vertices
 _VERTICES_AT_ONCE = 200_000
 
+#: pieces with more edges than this have their distances measured by shapely (AllowedRegion.distances)
+_DISTANCE_EDGES = 2000
+
 #: where ``settle`` looks, in tolerances: up, right, both, 1 to 8 of them, nearest first
 _SETTLE_STEPS = np.array([(dx, dy) for k in (1, 2, 4, 8) for dx, dy in ((0, k), (k, 0), (k, k))], float)
 
@@ -131,7 +134,9 @@ class AllowedRegion:
         rotating question asked 650,000 points (3.5 s of its 15 s)."""
         x = compiled.floats(np.ravel(x))
         y = compiled.floats(np.ravel(y))
-        if compiled.ready(2e-5 + 5e-6 * len(x)):  # shapely's cost, measured on a hide
+        # the kernel walks every edge of each piece near a point (the sheet's frame is near them
+        # all), shapely's tree only a few: pieces of thousands of edges are left to shapely
+        if compiled.ready(2e-5 + 5e-6 * len(x)) and all(f().max_edges <= _DISTANCE_EDGES for *_, f in self._levels):
             d = np.full(len(x), np.inf)
             unsure = np.zeros(len(x), dtype=bool)
             asked = 0
