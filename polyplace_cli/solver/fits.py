@@ -217,7 +217,7 @@ def _clusters(i: np.ndarray, j: np.ndarray) -> np.ndarray:
         B.append(order[pos[hit]])
     A, B = np.concatenate(A), np.concatenate(B)
     if compiled.ready(2e-6 * n):  # the propagation's cost, measured (it repeats with the clusters' length)
-        return compiled.kernels().cluster_labels(A.astype(np.int64), B.astype(np.int64), n)
+        return compiled.kernels().cluster_labels(compiled.ints(A), compiled.ints(B), n)
     return _labels_numpy(A, B, n)
 
 
@@ -269,8 +269,8 @@ def probe_discs(shape: Shape, extra: int = PROBES, floor: float = PROBE_FLOOR,
 
     The centres are points of a ``grid`` over the part's box, inside it, chosen one by one for the
     most of (distance to the nearest chosen) x (radius), at least the first disc's radius from
-    every chosen one; each radius is the centre's distance to the part's boundary (GEOS's). None but the first for an outline
-    crossing itself (radius 0: its inside is not to be trusted). Memoized per shape."""
+    every chosen one; each radius is the centre's distance to the part's boundary (GEOS's). None
+    for an outline crossing itself (radius 0: its inside is not to be trusted). Memoized per shape."""
     got = _PROBE_DISCS.get(shape)
     if got is not None:
         return got
