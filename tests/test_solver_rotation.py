@@ -321,38 +321,130 @@ def test_contact_lower_bounds_hold_and_are_tight():
         assert np.median(gaps) < 1e-9
 
 
-def test_the_angles_a_contact_keeps_hold_every_placement_that_may_beat_the_limit():
-    """_arcs_within leaves out of a contact's sweep the angles where its objective's lower bound
-    passes the limit: at every angle a dense sampling finds at most the limit (over the contact's
-    segment: its ends and middle), the angle is kept; and with limits near the bounds it does cut."""
+def regular(n: int, r: float, phase: float = 0.0) -> Shape:
+    t = phase + 2 * math.pi * np.arange(n) / n
+    return Shape(np.column_stack([r * np.cos(t), r * np.sin(t)]))
+
+
+@pytest.mark.parametrize("part", [star(3, 0.35, 0.9, 0.4), regular(9, 0.6, 0.1)], ids=["star", "9-gon"])
+@pytest.mark.parametrize("floor", [-np.inf, 0.0], ids=["no floor", "the sheet's left edge"])
+def test_the_angles_a_contact_keeps_are_those_its_bounds_allow(part, floor):
+    """_arcs_within keeps of a contact's arcs exactly the angles where both lower bounds of its
+    objective are at most the limit, solved rather than sampled: every angle where a dense sampling
+    of the contact (its segment's ends and middle) and of the width bound (``floor`` + the turned
+    hull's width) finds at most the limit is kept, and every sampled angle kept is one of them
+    (before: a sampled bound with a Lipschitz slack, which kept every angle of a nearly round part)."""
     from polyplace_cli.solver.rotation import _arcs_within, _hull_breaks, _lower_bounds
     from polyplace_cli.solver.rotation_contacts import ContactBuilder
 
-    part = star(3, 0.35, 0.9, 0.4)
     obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0), star(3, 0.3, 0.6, 0.5, 2.5, 1.5)))
     tol = tol_for(obs)
     b = ContactBuilder(part, obs, tol)
     contacts = b.contacts()
-    hull = _hull_breaks(part)[0]
+    hull, breaks = _hull_breaks(part)
     bounds = _lower_bounds(b, contacts, 0.0, 2 * math.pi, tol.angle)
     kept_total = full_total = 0.0
     for cd, lb in zip(contacts, bounds):
         arcs = [(a, c) for a, c in cd.arcs(0.0, 2 * math.pi, tol.angle) if c > a + tol.angle]
         if not arcs:
             continue
-        for limit in (lb + 0.05, lb + 0.3):
-            kept = _arcs_within(b, cd, arcs, limit, hull)
+        for limit in (lb + 0.002, lb + 0.05, lb + 0.3, lb + 1.5):
+            kept = _arcs_within(b, cd, arcs, limit, hull, breaks, floor)
             th = np.concatenate([np.linspace(a, c, 4001) for a, c in arcs])
-            far = (np.cos(th)[:, None] * part.outer[:, 0] - np.sin(th)[:, None] * part.outer[:, 1]).max(axis=1)
-            least = np.min([cd.position(th, np.full_like(th, xi))[:, 0] + far for xi in (0.0, 0.5, 1.0)], axis=0)
-            need = th[least <= limit]
-            inside = np.zeros(len(need), dtype=bool)
+            X = np.cos(th)[:, None] * part.outer[:, 0] - np.sin(th)[:, None] * part.outer[:, 1]
+            least = np.min([cd.position(th, np.full_like(th, xi))[:, 0] + X.max(axis=1) for xi in (0.0, 0.5, 1.0)],
+                           axis=0)
+            if np.isfinite(floor):
+                least = np.maximum(least, floor + X.max(axis=1) - X.min(axis=1))
+            inside = np.zeros(len(th), dtype=bool)
             for a, c in kept:
-                inside |= (need >= a - 1e-12) & (need <= c + 1e-12)
-            assert inside.all(), (cd.contact, limit)
+                assert any(a0 <= a <= c <= c0 for a0, c0 in arcs)
+                inside |= (th >= a - 1e-12) & (th <= c + 1e-12)
+            assert inside[least <= limit].all(), (cd.contact, limit)
+            assert (least[inside] <= limit + 1e-7).all(), (cd.contact, limit)
             kept_total += sum(c - a for a, c in kept)
             full_total += sum(c - a for a, c in arcs)
     assert kept_total < 0.6 * full_total
+
+
+def ties_in(arcs, part: Shape) -> np.ndarray:
+    """Every angle within ``arcs`` where two of the part's vertices turned by it have the same x, or
+    the same y: where the extremes of its width and height may change hands (their least values lie
+    at such angles or at the arcs' ends)."""
+    d = (part.outer[:, None, :] - part.outer[None, :, :]).reshape(-1, 2)
+    d = d[np.hypot(d[:, 0], d[:, 1]) > 0]
+    base = np.concatenate([np.arctan2(d[:, 0], d[:, 1]), np.arctan2(-d[:, 1], d[:, 0])])
+    out = []
+    for a, c in arcs:
+        t = a + np.mod(base - a, math.pi)  # each tie repeats every half turn
+        out.extend([t[t <= c], t[t + math.pi <= c] + math.pi, [a, c]])
+    return np.concatenate(out)
+
+
+def test_the_width_and_height_bounds_are_exact():
+    """_bounds' second bound (the container's least x + the turned hull's width) and _least_height
+    are the least values over each contact's arcs: never above a dense sampling of them, and equal to
+    it up to the sampling's step (their least values lie at the arcs' ends and the hull's breaks)."""
+    from polyplace_cli.solver.rotation import _bounds, _hull_breaks, _least_height
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    for part in (star(3, 0.35, 0.9, 0.4), regular(9, 0.6, 0.1), regular(40, 0.6, 0.05)):
+        obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0),))
+        tol = tol_for(obs)
+        b = ContactBuilder(part, obs, tol)
+        contacts = b.contacts()
+        hull, breaks = _hull_breaks(part)
+        own, width = _bounds(b, contacts, 0.0, 2 * math.pi, tol.angle, (hull, breaks), 0.25)
+        assert np.array_equal(own, _bounds(b, contacts, 0.0, 2 * math.pi, tol.angle, (hull, breaks))[0])
+        gaps = []
+        for cd, w in zip(contacts[::7], width[::7]):
+            arcs = [(a, c) for a, c in cd.arcs(0.0, 2 * math.pi, tol.angle) if c > a + tol.angle]
+            if not arcs:
+                assert w == -np.inf
+                continue
+            th = np.concatenate([np.linspace(a, c, 3001) for a, c in arcs] + [ties_in(arcs, part)])
+            X = np.cos(th)[:, None] * part.outer[:, 0] - np.sin(th)[:, None] * part.outer[:, 1]
+            Y = np.sin(th)[:, None] * part.outer[:, 0] + np.cos(th)[:, None] * part.outer[:, 1]
+            sampled = 0.25 + float((X.max(axis=1) - X.min(axis=1)).min())
+            assert w <= sampled + 1e-12
+            gaps.append(sampled - w)
+            h = _least_height(arcs, hull, breaks)
+            sampled_h = float((Y.max(axis=1) - Y.min(axis=1)).min())
+            assert h <= sampled_h + 1e-12
+            gaps.append(sampled_h - h)
+        assert max(gaps) < 1e-5 and np.median(gaps) < 1e-9
+
+
+def test_a_round_parts_tied_contacts_are_not_swept(monkeypatch):
+    """Regression: every vertex of a nearly round part is a contact with the sheet's left and bottom
+    edges whose bound of the objective ties the best placement's (the 85-gon of the samples' flange:
+    231 contacts swept, 41 s, for the first part on an empty sheet). The part's width above the
+    sheet's least x, and its height above the least y, bound every placement of every contact: the
+    answer equals the least width and its height, and next to nothing is swept."""
+    from polyplace_cli.solver import rotation
+
+    swept = []
+    sweep = rotation._sweep_contact
+
+    def counting(*args, **kwargs):
+        swept.append(None)
+        return sweep(*args, **kwargs)
+
+    monkeypatch.setattr(rotation, "_sweep_contact", counting)
+    part = regular(48, 1.0, 0.013)
+    obs = ObstacleSet(rect(0, 0, 10.0, 6.0), ())
+    tol = tol_for(obs)
+    bl = bottom_left_rotating(part, obs, tol)
+    assert len(swept) <= 4
+    th = ties_in([(0.0, 2 * math.pi)], part)
+    X = np.cos(th)[:, None] * part.outer[:, 0] - np.sin(th)[:, None] * part.outer[:, 1]
+    width = X.max(axis=1) - X.min(axis=1)
+    ours = _objective(part, bl.angle, bl.x, bl.y)
+    assert ours[0] == pytest.approx(width.min(), abs=1e-7)
+    Y = part.outer @ rotation_matrix(bl.angle).T
+    assert ours[1] == pytest.approx(Y[:, 1].max() - Y[:, 1].min(), abs=1e-7)  # on the sheet's floor
+    poly = part.placed(bl.angle, bl.x, bl.y).to_shapely()
+    assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
 
 
 def test_the_objectives_kinks_are_candidates():
@@ -393,8 +485,8 @@ def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypat
     arcs_within = rotation._arcs_within
     angles = []  # per contact swept with an incumbent: the share of its arcs' angles kept
 
-    def recording_arcs(builder, cd, arcs, limit, hull):
-        out = arcs_within(builder, cd, arcs, limit, hull)
+    def recording_arcs(builder, cd, arcs, limit, hull, breaks, floor=-np.inf):
+        out = arcs_within(builder, cd, arcs, limit, hull, breaks, floor)
         if arcs:
             angles.append(sum(b - a for a, b in out) / sum(b - a for a, b in arcs))
         return out

@@ -33,7 +33,7 @@ import shapely
 
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
-from .feasibility import AllowedRegion
+from .feasibility import OVERLAP_ALLOWANCE, AllowedRegion
 from .fits import disc_arcs, fits_nowhere, probe_discs
 from .fixed import FixedAngleSolver
 from .rotation_contacts import ContactBuilder, ContactData
@@ -469,10 +469,29 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
     is therefore at the arc's ends or at one of those angles: exact, not
     sampled. ``hull_breaks``: :func:`_hull_breaks` of the part, when at hand.
     """
+    return _bounds(builder, contacts, lo, hi, atol, hull_breaks)[0]
+
+
+def _bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi: float, atol: float,
+            hull_breaks: tuple[np.ndarray, np.ndarray] | None = None,
+            floor: float = -np.inf) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_lower_bounds` of each contact, and a second lower bound of the same objective: the
+    part inside a container whose least x is ``floor`` has its max x at least ``floor + w(θ)``, ``w``
+    the width of its hull turned by θ, over the contact's arcs (−inf without a floor).
+
+    The contact's own bound puts the part where the contact is, whatever else is in the way: a
+    vertex on a sheet's bottom edge at the sheet's left corner, half the part past the left edge
+    (57.6 against the 120 of every placement of the samples' flange there). The width bound knows
+    the sheet's walls. ``w`` is one sinusoid between the angles where the hull vertex furthest in
+    x changes, or the one least (the ``breaks`` and the same + π), and positive, so concave there:
+    least at an arc's ends or at those angles, exact as the first.
+    """
     pts = builder.P.points
     hull, breaks = _hull_breaks(builder.part) if hull_breaks is None else hull_breaks
-    out = np.full(len(contacts), np.inf)
+    own = np.full(len(contacts), np.inf)
+    width = np.full(len(contacts), -np.inf)
     scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) if len(pts) else 1.0
+    both = np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)]) if np.isfinite(floor) else breaks
     for i, cd in enumerate(contacts):
         arcs = [(a, b) for a, b in cd.arcs(lo, hi, atol) if b > a + atol]
         if not arcs:
@@ -480,14 +499,17 @@ def _lower_bounds(builder: ContactBuilder, contacts: list[ContactData], lo: floa
         ends = _bound_ends(builder, cd)
         th = []
         for a, b in arcs:
-            inner = a + np.mod(breaks - a, 2 * math.pi)
+            inner = a + np.mod(both - a, 2 * math.pi)
             th.append(np.concatenate([[a, b], inner[inner < b]]))
         th = np.concatenate(th)
         c, s = np.cos(th)[:, None], np.sin(th)[:, None]
-        H = (c * hull[None, :, 0] - s * hull[None, :, 1]).max(axis=1)
+        X = c * hull[None, :, 0] - s * hull[None, :, 1]
+        H = X.max(axis=1)
         best = min(float((H - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1])).min()) for v in ends)
-        out[i] = cd.x_lower + best - 1e-12 * scale
-    return out
+        own[i] = cd.x_lower + best - 1e-12 * scale
+        if np.isfinite(floor):
+            width[i] = floor + float((H - X.min(axis=1)).min()) - 1e-12 * (scale + abs(floor))
+    return own, width
 
 
 def _bound_ends(builder: ContactBuilder, cd: ContactData) -> list[int]:
@@ -498,39 +520,105 @@ def _bound_ends(builder: ContactBuilder, cd: ContactData) -> list[int]:
     return [cd.part_vertex, int(builder.P.next[cd.part_vertex])]
 
 
-#: the angle step at which :func:`_arcs_within` bounds the objective
-_ARC_STEP = 2 * math.pi / 1024
-
-
-def _arcs_within(builder: ContactBuilder, cd: ContactData, arcs, limit: float, hull: np.ndarray):
+def _arcs_within(builder: ContactBuilder, cd: ContactData, arcs, limit: float, hull: np.ndarray,
+                 breaks: np.ndarray, floor: float = -np.inf):
     """The parts of ``arcs`` where some placement of the contact may have its max x at most ``limit``.
 
-    The bound of :func:`_lower_bounds` as a function of the angle, ``x_lower + min_P h_P(θ)``, is
-    Lipschitz with the constant ``L`` = the hull's furthest vertex from P (each ``h_P`` is a max of
-    sinusoids of those amplitudes): over a step ``δ`` between samples ``f_k`` and ``f_k+1`` it is at
-    least ``(f_k + f_k+1) / 2 − L δ / 2``. Steps where that exceeds ``limit`` hold nothing at most
-    ``limit`` and are left out of the sweep; a face cut where they begin has its corner there, worse
-    than ``limit``.
+    The bounds of :func:`_bounds` as functions of the angle: the contact's own, ``x_lower + min_P
+    h_P(θ)``, is between two of the angles ``breaks`` where the part's furthest hull vertex ``V``
+    changes ``x_lower + min_P (R_θ (V − P))_x``, for each P a sinusoid ``A cos θ − B sin θ`` of
+    known amplitude and phase; the width bound ``floor + (R_θ (V − W))_x``, ``W`` the hull vertex
+    least in x, one too. Where they pass ``limit`` is solved, not sampled (a sampled bound with a
+    Lipschitz slack kept every angle of the samples' flange, whose objective varies by less than
+    the slack). Angles where either bound passes ``limit`` hold nothing at most ``limit`` and are
+    left out of the sweep; a face cut where they begin has its corner there, worse than ``limit``.
     """
     pts = builder.P.points
-    ends = _bound_ends(builder, cd)
-    L = max(float(np.hypot(*(hull - pts[v]).T).max()) for v in ends)
+    P = pts[_bound_ends(builder, cd)]
     scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) + abs(limit)
+    slack = 1e-9 * (scale + (abs(floor) if np.isfinite(floor) else 0.0))
     out = []
     for a, b in arcs:
-        n = max(1, math.ceil((b - a) / _ARC_STEP))
-        th = np.linspace(a, b, n + 1)
-        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
-        H = (c * hull[None, :, 0] - s * hull[None, :, 1]).max(axis=1)
-        f = cd.x_lower + np.min([H - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1]) for v in ends], axis=0)
-        delta = (b - a) / n
-        keep = 0.5 * (f[:-1] + f[1:]) - 0.5 * L * delta - 1e-9 * scale <= limit
-        if keep.all():
-            out.append((a, b))
-            continue
-        k = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
-        for i0, i1 in zip(k[::2], k[1::2]):
-            out.append((float(th[i0]) if i0 else a, float(th[i1]) if i1 < n else b))
+        t0, t1, mid, V = _pieces(a, b, breaks, hull, np.argmax)
+        # the contact's own bound: kept where any P's is at most the limit
+        kept = _merge([iv for p in P for iv in _sinusoid_at_most(t0, t1, mid, V[:, 0] - p[0], V[:, 1] - p[1],
+                                                                 cd.x_lower - limit - slack)])
+        if np.isfinite(floor) and kept:
+            both = np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)])
+            t0, t1, mid, V = _pieces(a, b, both, hull, np.argmax)
+            W = _pieces(a, b, both, hull, np.argmin)[3]
+            kept = _intersect(kept, _merge(_sinusoid_at_most(t0, t1, mid, V[:, 0] - W[:, 0], V[:, 1] - W[:, 1],
+                                                             floor - limit - slack)))
+        out.extend(kept)
+    return out
+
+
+def _least_height(arcs, hull: np.ndarray, breaks: np.ndarray) -> float:
+    """The least height of the part's hull turned by θ over ``arcs`` (inf if none): exact, as the width
+    in :func:`_bounds` (the height at θ is the width at θ − π/2)."""
+    both = np.concatenate([breaks, breaks + math.pi]) + 0.5 * math.pi
+    th = []
+    for a, b in arcs:
+        inner = a + np.mod(both - a, 2 * math.pi)
+        th.append(np.concatenate([[a, b], inner[inner < b]]))
+    if not th:
+        return math.inf
+    th = np.concatenate(th)
+    Y = np.sin(th)[:, None] * hull[None, :, 0] + np.cos(th)[:, None] * hull[None, :, 1]
+    return float((Y.max(axis=1) - Y.min(axis=1)).min())
+
+
+def _pieces(a: float, b: float, breaks: np.ndarray, hull: np.ndarray, pick):
+    """[a, b] cut at the ``breaks`` inside it: each piece's ends and middle, and the hull vertex
+    ``pick`` (np.argmax or np.argmin) chooses by x at the middle, the same all along the piece."""
+    inner = a + np.mod(breaks - a, 2 * math.pi)
+    t = np.concatenate([[a], np.sort(inner[inner < b]), [b]])
+    t0, t1 = t[:-1], t[1:]
+    mid = 0.5 * (t0 + t1)
+    X = np.cos(mid)[:, None] * hull[None, :, 0] - np.sin(mid)[:, None] * hull[None, :, 1]
+    return t0, t1, mid, hull[pick(X, axis=1)]
+
+
+def _sinusoid_at_most(t0, t1, mid, A, B, C) -> list[tuple[float, float]]:
+    """Where ``C + A cos θ − B sin θ <= 0`` on each piece [t0, t1] (arrays, one sinusoid a piece)."""
+    R = np.hypot(A, B)
+    # C + R cos(θ + ψ), ψ = atan2(B, A), is least at θ = π − ψ and at most 0 within acos(C / R) of it
+    with np.errstate(divide="ignore", invalid="ignore"):
+        width = np.arccos(np.clip(C / R, -1.0, 1.0))
+    width = np.where(R > 0, width, math.pi if C <= 0 else 0.0)
+    centre = math.pi - np.arctan2(B, A)
+    centre = centre + 2 * math.pi * np.round((mid - centre) / (2 * math.pi))  # the copy nearest the piece
+    out = []
+    for k in (-1.0, 0.0, 1.0):
+        lo = np.maximum(t0, centre + k * 2 * math.pi - width)
+        hi = np.minimum(t1, centre + k * 2 * math.pi + width)
+        ok = (hi >= lo) & (width > 0)
+        out.extend(zip(lo[ok].tolist(), hi[ok].tolist()))
+    return out
+
+
+def _merge(intervals) -> list[tuple[float, float]]:
+    """The union of closed intervals, as sorted disjoint ones (touching ones joined)."""
+    out: list[list[float]] = []
+    for lo, hi in sorted(intervals):
+        if out and lo <= out[-1][1]:
+            out[-1][1] = max(out[-1][1], hi)
+        else:
+            out.append([lo, hi])
+    return [(lo, hi) for lo, hi in out]
+
+
+def _intersect(u, v) -> list[tuple[float, float]]:
+    """The intersection of two sorted lists of disjoint closed intervals."""
+    out, i, j = [], 0, 0
+    while i < len(u) and j < len(v):
+        lo, hi = max(u[i][0], v[j][0]), min(u[i][1], v[j][1])
+        if lo <= hi:
+            out.append((lo, hi))
+        if u[i][1] < v[j][1]:
+            i += 1
+        else:
+            j += 1
     return out
 
 
@@ -614,7 +702,13 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     if not contacts:
         return None
     best = _Best(part, tol, allowed)
-    bounds = _lower_bounds(builder, contacts, lo, hi, tol.angle, (best.hull, best.breaks))
+    # inside the container the part's least x and y are at least the container's, less the overlap
+    # the feasibility test allows (twice it, half the objective's ties)
+    slack = 2 * OVERLAP_ALLOWANCE * tol.position
+    floor = -np.inf if obstacles.container is None else obstacles.container.bounds[0] - slack
+    floor_y = -np.inf if obstacles.container is None else obstacles.container.bounds[1] - slack
+    own, width = _bounds(builder, contacts, lo, hi, tol.angle, (best.hull, best.breaks), floor)
+    bounds = np.maximum(own, width)
     order = np.argsort(bounds, kind="stable")
     if seed_angles:
         solver = FixedAngleSolver(obstacles, tol)
@@ -635,11 +729,18 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
         if best.best is not None:
             # a margin well past the ties the objective accepts (xtol, and the face candidates' 1e-6)
             x = best.best[0]
-            margin = 4 * (best.xtol + 1e-6 * max(1.0, abs(x))) + 0.01 * size
-            cd = _within(builder, cd, float(bounds[i]) - cd.x_lower, x + margin)
+            ties = 4 * (best.xtol + 1e-6 * max(1.0, abs(x)))
+            margin = ties + 0.01 * size
+            cd = _within(builder, cd, float(own[i]) - cd.x_lower, x + margin)
             if cd is None:
                 continue
-            arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + margin, best.hull)
+            arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + ties, best.hull, best.breaks, floor)
+            if bounds[i] >= x - best.xtol and np.isfinite(floor_y):
+                # it cannot beat the incumbent's x by more than the ties: only its y can, and above the
+                # container's floor the part's max y is at least its height at those angles (a
+                # round part's contacts tie in x by the dozen and would all be swept for y)
+                if floor_y + _least_height(arcs, best.hull, best.breaks) >= best.best[1] - best.xtol:
+                    continue
         else:
             arcs = cd.arcs(lo, hi, tol.angle)  # the direction test's: restricting ξ keeps them
         # and to the angles where the part's discs may all be clear of everything at one place along
