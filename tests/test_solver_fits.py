@@ -210,11 +210,13 @@ def _crowded_contacts(part):
 def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_contact():
     """disc_arcs leaves out of a contact's sweep the angles where the part's disc, wherever it is along
     the contact, comes nearer an eroded piece than its radius: at every angle where a dense sampling
-    of ξ finds the disc's centre that far, the angle is kept; and on a crowded sheet it does cut."""
+    of ξ finds the disc's centre that far, the angle is kept, and every such ξ lies within the extent
+    it gives along the contact; on a crowded sheet it does cut, both."""
     part = rect(0, 0, 1.6, 1.0)
     centre, r = fits.inscribed_disc(part)
     assert r == pytest.approx(0.5, rel=2e-3)
     kept_total = full_total = 0.0
+    narrow = 0
     for allowed, cd, arcs in _crowded_contacts(part):
         kept = fits.disc_arcs(allowed, cd, arcs, [(centre, r)])
         th = np.concatenate([np.linspace(a, b, 721) for a, b in arcs])
@@ -224,15 +226,22 @@ def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_con
         c, s = np.cos(T), np.sin(T)
         wx = u[..., 0] + c * centre[0] - s * centre[1]
         wy = u[..., 1] + s * centre[0] + c * centre[1]
-        clear = (allowed.distances(wx.ravel(), wy.ravel()).reshape(T.shape) >= r).any(axis=1)
+        clear_at = allowed.distances(wx.ravel(), wy.ravel()).reshape(T.shape) >= r
+        clear = clear_at.any(axis=1)
         need = th[clear]
         inside = np.zeros(len(need), dtype=bool)
         for a, b in kept:
             inside |= (need >= a - 1e-12) & (need <= b + 1e-12)
         assert inside.all(), cd.contact
+        # the extent along the contact holds every ξ where the disc is clear, at any angle
+        again, (x0, x1) = fits.disc_arcs(allowed, cd, arcs, [(centre, r)], extent=True)
+        assert again == kept
+        assert ((X[clear_at] >= x0 - 1e-12) & (X[clear_at] <= x1 + 1e-12)).all(), cd.contact
+        narrow += x1 - x0 < 0.8
         kept_total += sum(b - a for a, b in kept)
         full_total += sum(b - a for a, b in arcs)
     assert kept_total < 0.7 * full_total
+    assert narrow >= 3
 
 
 @settings(max_examples=30, deadline=None)
@@ -254,7 +263,8 @@ def test_the_probe_discs_lie_inside_the_part_far_apart(shape):
 
 def test_the_discs_together_keep_every_angle_where_the_part_is_feasible():
     """With all the probe discs, disc_arcs still keeps every angle where the part itself has a
-    feasible placement along the contact (sampled), and it cuts more than the one disc did."""
+    feasible placement along the contact (sampled), and every ξ of them within its extent along
+    the contact; and it cuts more than the one disc did."""
     part = rect(0, 0, 2.4, 0.7)  # long: its middle disc is clear where its ends are not
     discs = fits.probe_discs(part)
     assert len(discs) > 1
@@ -263,12 +273,15 @@ def test_the_discs_together_keep_every_angle_where_the_part_is_feasible():
         kept = fits.disc_arcs(allowed, cd, arcs, discs)
         one += sum(b - a for a, b in fits.disc_arcs(allowed, cd, arcs, discs[:1]))
         many += sum(b - a for a, b in kept)
+        x0, x1 = fits.disc_arcs(allowed, cd, arcs, discs, extent=True)[1]
         xi = np.linspace(0, 1, 21)
         for a, b in arcs:
             for t in np.linspace(a, b, 61):
                 u = cd.position(np.full(len(xi), t), xi)
-                if allowed.contains(part, float(t), u, exact=False).any():
+                ok = allowed.contains(part, float(t), u, exact=False)
+                if ok.any():
                     assert any(lo - 1e-12 <= t <= hi + 1e-12 for lo, hi in kept), (cd.contact, t)
+                    assert x0 - 1e-12 <= xi[ok].min() and xi[ok].max() <= x1 + 1e-12, (cd.contact, t)
     assert many < one
 
 

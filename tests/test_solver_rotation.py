@@ -503,6 +503,38 @@ def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypat
     assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
 
 
+@pytest.mark.parametrize("part", [rect(0, 0, 1.6, 1.0), star(4, 0.35, 0.8, 0.2), star(3, 0.3, 0.9, 0.1)],
+                         ids=["rectangle", "4-star", "3-star"])
+def test_a_contact_swept_only_where_the_discs_may_be_clear_along_it(monkeypatch, part):
+    """A vertex–edge contact is swept only over the stretch of its edge where the part's discs may
+    all be clear (the samples' star met 1,910 pairs along a sheet's edge where they are clear over
+    a third of it: 86 s, now 16 s, the same answer): on a crowded sheet the answer is the whole
+    free space's, and stretches are cut."""
+    from polyplace_cli.solver import rotation
+
+    narrow = []
+    disc_arcs = rotation.disc_arcs
+
+    def recording(*args, **kwargs):
+        out = disc_arcs(*args, **kwargs)
+        (x0, x1) = out[1]
+        if out[0] and x1 - x0 < 0.8:
+            narrow.append(x1 - x0)
+        return out
+
+    monkeypatch.setattr(rotation, "disc_arcs", recording)
+    placed = (rect(1.2, 1.0, 2.4, 2.6), star(3, 0.4, 0.9, 0.3, 4.5, 1.2), rect(3.4, 2.8, 6, 4), rect(0, 0, 1.0, 0.9))
+    obs = ObstacleSet(rect(0, 0, 6, 4), placed)
+    tol = tol_for(obs)
+    bl = bottom_left_rotating(part, obs, tol)
+    full = rotational_free_space(part, obs, tol).bottom_left()
+    assert _objective(part, bl.angle, bl.x, bl.y) == pytest.approx(_objective(part, full.angle, full.x, full.y),
+                                                                   abs=1e-7)
+    assert narrow
+    poly = part.placed(bl.angle, bl.x, bl.y).to_shapely()
+    assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
+
+
 def test_a_stop_reaches_inside_one_contacts_sweep(monkeypatch):
     """Regression: one contact's sweep on the samples ran for minutes, and SIGTERM waited for it.
     ``stop`` is asked between the sweep's batches of slabs too; stopped, the query has no answer."""

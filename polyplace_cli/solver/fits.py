@@ -302,7 +302,8 @@ def probe_discs(shape: Shape, extra: int = PROBES, floor: float = PROBE_FLOOR,
     return got
 
 
-def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, float]], max_cells: int = 1024):
+def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, float]], max_cells: int = 1024,
+              extent: bool = False):
     """The parts of a contact's ``arcs`` where each of the part's ``discs`` ``(centre, radius)`` may
     be as far from every eroded piece as its radius, at one place along the contact.
 
@@ -317,7 +318,7 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
     """
     discs = [(c, r) for c, r in discs if r > 0]
     if not discs or not arcs:
-        return arcs
+        return (arcs, (0.0, 1.0)) if extent else arcs
     C = np.array([c for c, _ in discs])
     R = np.array([r for _, r in discs])[:, None]
     A1 = cd.U1[None, :] + C  # (k, 2)
@@ -334,6 +335,7 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
         return allowed.distances(wx.ravel(), wy.ravel()).reshape(wx.shape)
 
     out = []
+    xlo, xhi = math.inf, -math.inf
     for a, b in arcs:
         nt = max(1, math.ceil(float(((b - a) * L_t / R).max())))
         nx = max(1, math.ceil(float((L_x / R).max())))
@@ -348,12 +350,16 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
             sure = live & (g - reach >= R).all(axis=0)
             sure_t.append(t[sure])
             sure_h.append(np.full(int(sure.sum()), ht))
+            if sure.any():
+                xlo, xhi = min(xlo, float(x[sure].min()) - hx), max(xhi, float(x[sure].max()) + hx)
             t, x = t[live & ~sure], x[live & ~sure]
             if len(t) == 0 or 4 * len(t) > max_cells:
                 break
             ht, hx = 0.5 * ht, 0.5 * hx
             t = np.concatenate([t - ht, t + ht, t - ht, t + ht])
             x = np.concatenate([x - hx, x - hx, x + hx, x + hx])
+        if len(t):
+            xlo, xhi = min(xlo, float(x.min()) - hx), max(xhi, float(x.max()) + hx)
         mid, half = np.concatenate(sure_t + [t]), np.concatenate(sure_h + [np.full(len(t), ht)])
         if len(mid) == 0:
             continue
@@ -370,6 +376,8 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
                 out.append((run_lo, run_hi))
                 run_lo, run_hi = l, h
         out.append((run_lo, run_hi))
+    if extent:
+        return out, (max(xlo, 0.0), min(xhi, 1.0))
     return out
 
 

@@ -747,8 +747,10 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
         # it, as long as that cuts: where they are clear nearly everywhere it is only a cost
         if cut_rate.useful():
             before = arcs
-            arcs = disc_arcs(allowed, cd, arcs, discs)
+            arcs, (xa, xb) = disc_arcs(allowed, cd, arcs, discs, extent=True)
             cut_rate.count(before, arcs)
+            if arcs and cd.contact.kind is ContactKind.VERTEX_EDGE and xb - xa < 0.8:
+                cd = builder.restricted(cd, xa, xb)
         faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop, arcs)
         best.consider_faces(faces, allowed)
         for theta, x, y, cs in verts:
