@@ -285,6 +285,30 @@ def test_the_discs_together_keep_every_angle_where_the_part_is_feasible():
     assert many < one
 
 
+def test_contacts_the_discs_rule_out_at_once(monkeypatch):
+    """clear_nowhere asks the first level of disc_arcs' cells of many contacts at once: a contact it
+    rules out is one disc_arcs keeps no angle of, and has no sampled feasible placement; on a crowded
+    sheet it rules out a good share; in batches small enough to be split, the same answers."""
+    part = rect(0, 0, 2.4, 0.7)
+    discs = fits.probe_discs(part)
+    got = list(_crowded_contacts(part))
+    allowed = got[0][0]
+    cds, arcs_list = [cd for _, cd, _ in got], [arcs for _, _, arcs in got]
+    dead = fits.clear_nowhere(allowed, cds, arcs_list, discs)
+    assert dead.sum() >= 0.2 * len(dead)
+    xi = np.linspace(0, 1, 21)
+    for cd, arcs, gone in zip(cds, arcs_list, dead):
+        if not gone:
+            continue
+        assert fits.disc_arcs(allowed, cd, arcs, discs) == []
+        for a, b in arcs:
+            for t in np.linspace(a, b, 31):
+                u = cd.position(np.full(len(xi), t), xi)
+                assert not allowed.contains(part, float(t), u, exact=False).any(), (cd.contact, t)
+    monkeypatch.setattr(fits, "_CELLS_AT_ONCE", 50)
+    assert np.array_equal(fits.clear_nowhere(allowed, cds, arcs_list, discs), dead)
+
+
 def test_the_disc_cut_is_asked_no_more_where_it_cuts_nothing():
     from polyplace_cli.solver.rotation import _CutRate
 

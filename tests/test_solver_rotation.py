@@ -381,6 +381,31 @@ def ties_in(arcs, part: Shape) -> np.ndarray:
     return np.concatenate(out)
 
 
+def test_the_width_cut_holds_the_arcs_past_a_full_turn():
+    """Regression: a contact's arc over a full turn may end past 2π; the width cut made once per query
+    must cut it as one made for that arc alone does (cut at 2π, a hide's question lost the end of
+    an arc that held its best placement: 6,069.8 instead of 6,053.6)."""
+    from polyplace_cli.solver.rotation import _arcs_within, _Best, _width_cut
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    part = star(3, 0.35, 0.9, 0.4)
+    obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0), star(3, 0.3, 0.6, 0.5, 2.5, 1.5)))
+    tol = tol_for(obs)
+    b = ContactBuilder(part, obs, tol)
+    best = _Best(part, tol)
+    widths = _width_cut(best, 0.0, 0.0, 2 * math.pi)
+    past = 0
+    for cd in b.contacts():
+        arcs = cd.arcs(0.0, 2 * math.pi, tol.angle)
+        past += any(hi > 2 * math.pi + 0.01 for _, hi in arcs)
+        for limit in (2.0, 3.0):
+            alone = _arcs_within(b, cd, arcs, limit, best.hull, best.breaks, 0.0)
+            shared = _arcs_within(b, cd, arcs, limit, best.hull, best.breaks, 0.0, widths)
+            assert len(shared) == len(alone), cd.contact
+            assert np.allclose(np.array(shared).reshape(-1, 2), np.array(alone).reshape(-1, 2), rtol=0, atol=1e-12)
+    assert past > 0
+
+
 def test_the_width_and_height_bounds_are_exact():
     """_bounds' second bound (the container's least x + the turned hull's width) and _least_height
     are the least values over each contact's arcs: never above a dense sampling of them, and equal to
@@ -485,8 +510,9 @@ def test_bottom_left_rotating_on_a_long_strip_looks_only_near_the_best(monkeypat
     arcs_within = rotation._arcs_within
     angles = []  # per contact swept with an incumbent: the share of its arcs' angles kept
 
-    def recording_arcs(builder, cd, arcs, limit, hull, breaks, floor=-np.inf):
-        out = arcs_within(builder, cd, arcs, limit, hull, breaks, floor)
+    def recording_arcs(*args):
+        out = arcs_within(*args)
+        arcs = args[2]
         if arcs:
             angles.append(sum(b - a for a, b in out) / sum(b - a for a, b in arcs))
         return out

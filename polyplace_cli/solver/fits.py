@@ -55,7 +55,7 @@ from ..geometry import Shape
 from . import compiled
 from .feasibility import OVERLAP_ALLOWANCE, AllowedRegion
 
-__all__ = ["inscribed_radius", "probes", "holds", "fits_nowhere", "probe_discs", "disc_arcs"]
+__all__ = ["inscribed_radius", "probes", "holds", "fits_nowhere", "probe_discs", "disc_arcs", "clear_nowhere"]
 
 #: cells examined at most; past it the question is left to the solver (the part may fit)
 MAX_CELLS = 200_000
@@ -379,6 +379,63 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
     if extent:
         return out, (max(xlo, 0.0), min(xhi, 1.0))
     return out
+
+
+#: cells clear_nowhere evaluates at once (times the discs, points for the distances)
+_CELLS_AT_ONCE = 1 << 17
+
+
+def clear_nowhere(allowed: AllowedRegion, cds, arcs_list, discs: list[tuple[np.ndarray, float]]) -> np.ndarray:
+    """For each contact of ``cds`` (over its ``arcs`` and the whole of its segment): does the first
+    level of :func:`disc_arcs`' cells already prove that some disc comes nearer an eroded piece than
+    its radius everywhere, so that ``disc_arcs`` would keep none of its angles?
+
+    The same cells and bounds as ``disc_arcs``' first level, for many contacts in one call of the
+    distances: on the samples' cam 83,000 contacts of 83,500 with a bound under the incumbent died
+    there, and asking ``disc_arcs`` one contact at a time cost more than the sweeps.
+    """
+    n = len(cds)
+    discs = [(c, r) for c, r in discs if r > 0]
+    if not discs or n == 0:
+        return np.zeros(n, dtype=bool)
+    C = np.array([c for c, _ in discs])
+    R = np.array([r for _, r in discs])
+    U0 = np.array([cd.U0 for cd in cds])
+    A1 = np.array([cd.U1 for cd in cds])[:, None, :] + C[None, :, :]  # (n, k, 2)
+    e = np.array([cd.e for cd in cds])
+    f = np.array([cd.f for cd in cds])
+    L_t = np.maximum(np.hypot(A1[..., 0], A1[..., 1]), np.hypot(A1[..., 0] + f[:, None, 0], A1[..., 1] + f[:, None, 1]))
+    L_x = np.hypot(e[:, 0], e[:, 1]) + np.hypot(f[:, 0], f[:, 1])
+    scale = (np.abs(U0).max(axis=1) + np.abs(A1).max(axis=(1, 2)) + np.abs(e).max(axis=1) + np.abs(f).max(axis=1)
+             + R.max())
+    owner = np.array([i for i, arcs in enumerate(arcs_list) for _ in arcs], dtype=np.int64)
+    if owner.size == 0:
+        return np.ones(n, dtype=bool)
+    a = np.array([lo for arcs in arcs_list for lo, _ in arcs])
+    b = np.array([hi for arcs in arcs_list for _, hi in arcs])
+    # disc_arcs' first grid of each arc: nt x nx cells
+    nt = np.maximum(1, np.ceil(((b - a)[:, None] * L_t[owner] / R[None, :]).max(axis=1))).astype(np.int64)
+    nx = np.maximum(1, np.ceil((L_x[owner][:, None] / R[None, :]).max(axis=1))).astype(np.int64)
+    counts = nt * nx
+    if counts.sum() > _CELLS_AT_ONCE and n > 1:  # memory stays bounded: half the contacts at a time
+        h = n // 2
+        return np.concatenate([clear_nowhere(allowed, cds[:h], arcs_list[:h], discs),
+                               clear_nowhere(allowed, cds[h:], arcs_list[h:], discs)])
+    ht, hx = 0.5 * (b - a) / nt, 0.5 / nx
+    arc = np.repeat(np.arange(len(a)), counts)
+    local = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+    it, ix = np.divmod(local, nx[arc])
+    t = a[arc] + (2 * it + 1) * ht[arc]
+    x = (2 * ix + 1) * hx[arc]
+    o = owner[arc]
+    c, s = np.cos(t), np.sin(t)
+    ex, ey = e[o, 0] + c * f[o, 0] - s * f[o, 1], e[o, 1] + s * f[o, 0] + c * f[o, 1]
+    wx = U0[o, 0] + c * A1[o, :, 0].T - s * A1[o, :, 1].T + x * ex  # (k, cells)
+    wy = U0[o, 1] + s * A1[o, :, 0].T + c * A1[o, :, 1].T + x * ey
+    g = allowed.distances(wx.ravel(), wy.ravel()).reshape(wx.shape)
+    reach = L_t[o].T * ht[arc] + L_x[o] * hx[arc] + 1e-9 * scale[o]
+    live = (g + reach >= R[:, None]).all(axis=0)
+    return np.bincount(o, weights=live, minlength=n) == 0
 
 
 def fits_nowhere(part: Shape, allowed: AllowedRegion) -> bool:

@@ -34,7 +34,7 @@ import shapely
 from ..errors import InternalError
 from ..geometry import Shape, Tolerance
 from .feasibility import OVERLAP_ALLOWANCE, AllowedRegion
-from .fits import disc_arcs, fits_nowhere, probe_discs
+from .fits import clear_nowhere, disc_arcs, fits_nowhere, probe_discs
 from .fixed import FixedAngleSolver
 from .rotation_contacts import ContactBuilder, ContactData
 from .rotation_slice import assemble_slice
@@ -521,36 +521,67 @@ def _bound_ends(builder: ContactBuilder, cd: ContactData) -> list[int]:
 
 
 def _arcs_within(builder: ContactBuilder, cd: ContactData, arcs, limit: float, hull: np.ndarray,
-                 breaks: np.ndarray, floor: float = -np.inf):
+                 breaks: np.ndarray, floor: float = -np.inf, widths: "_WidthCut | None" = None):
     """The parts of ``arcs`` where some placement of the contact may have its max x at most ``limit``.
 
     The bounds of :func:`_bounds` as functions of the angle: the contact's own, ``x_lower + min_P
     h_P(θ)``, is between two of the angles ``breaks`` where the part's furthest hull vertex ``V``
     changes ``x_lower + min_P (R_θ (V − P))_x``, for each P a sinusoid ``A cos θ − B sin θ`` of
     known amplitude and phase; the width bound ``floor + (R_θ (V − W))_x``, ``W`` the hull vertex
-    least in x, one too. Where they pass ``limit`` is solved, not sampled (a sampled bound with a
-    Lipschitz slack kept every angle of the samples' flange, whose objective varies by less than
-    the slack). Angles where either bound passes ``limit`` hold nothing at most ``limit`` and are
-    left out of the sweep; a face cut where they begin has its corner there, worse than ``limit``.
+    least in x, one too (``widths``: its :class:`_WidthCut`, made here if not given). Where they
+    pass ``limit`` is solved, not sampled (a sampled bound with a Lipschitz slack kept every angle
+    of the samples' flange, whose objective varies by less than the slack). Angles where either
+    bound passes ``limit`` hold nothing at most ``limit`` and are left out of the sweep; a face cut
+    where they begin has its corner there, worse than ``limit``.
     """
+    arcs = [(a, b) for a, b in arcs if b >= a]
+    if not arcs:
+        return []
     pts = builder.P.points
     P = pts[_bound_ends(builder, cd)]
     scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) + abs(limit)
-    slack = 1e-9 * (scale + (abs(floor) if np.isfinite(floor) else 0.0))
-    out = []
-    for a, b in arcs:
-        t0, t1, mid, V = _pieces(a, b, breaks, hull, np.argmax)
-        # the contact's own bound: kept where any P's is at most the limit
-        kept = _merge([iv for p in P for iv in _sinusoid_at_most(t0, t1, mid, V[:, 0] - p[0], V[:, 1] - p[1],
-                                                                 cd.x_lower - limit - slack)])
-        if np.isfinite(floor) and kept:
-            both = np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)])
-            t0, t1, mid, V = _pieces(a, b, both, hull, np.argmax)
-            W = _pieces(a, b, both, hull, np.argmin)[3]
-            kept = _intersect(kept, _merge(_sinusoid_at_most(t0, t1, mid, V[:, 0] - W[:, 0], V[:, 1] - W[:, 1],
-                                                             floor - limit - slack)))
-        out.extend(kept)
-    return out
+    t0, t1, mid, V = _pieces(arcs, breaks, hull, np.argmax)
+    # the contact's own bound: kept where any P's is at most the limit
+    got = [_sinusoid_at_most(t0, t1, mid, V[:, 0] - p[0], V[:, 1] - p[1], cd.x_lower - limit - 1e-9 * scale)
+           for p in P]
+    lo, hi = _merge(np.concatenate([g[0] for g in got]), np.concatenate([g[1] for g in got]))
+    if not np.isfinite(floor) or len(lo) == 0:
+        return list(zip(lo.tolist(), hi.tolist()))
+    if widths is None:
+        widths = _WidthCut(hull, breaks, floor, min(a for a, _ in arcs), max(b for _, b in arcs))
+    wlo, whi = widths.at_most(limit)
+    return _intersect(lo, hi, wlo, whi)
+
+
+class _WidthCut:
+    """Where the width bound ``floor + w(θ)`` is at most a limit, over ``[lo, hi]`` (which must hold
+    the arcs it cuts): one set of arcs for every contact, remade when the limit changes (the
+    incumbent improves)."""
+
+    def __init__(self, hull: np.ndarray, breaks: np.ndarray, floor: float, lo: float, hi: float):
+        self.floor, self.lo, self.hi = floor, lo, hi
+        both = np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)])
+        self.t0, self.t1, self.mid, V = _pieces([(lo, hi)], both, hull, np.argmax)
+        W = hull[np.argmin(np.cos(self.mid)[:, None] * hull[None, :, 0] - np.sin(self.mid)[:, None] * hull[None, :, 1],
+                           axis=1)]
+        self.A, self.B = V[:, 0] - W[:, 0], V[:, 1] - W[:, 1]
+        self.scale = float(np.abs(hull).max()) + abs(floor)
+        self.limit, self.kept = None, None
+
+    def at_most(self, limit: float) -> tuple[np.ndarray, np.ndarray]:
+        if limit != self.limit:
+            slack = 1e-9 * (self.scale + abs(limit))
+            self.limit = limit
+            self.kept = _merge(*_sinusoid_at_most(self.t0, self.t1, self.mid, self.A, self.B,
+                                                  self.floor - limit - slack))
+        return self.kept
+
+
+def _width_cut(best: _Best, floor: float, lo: float, hi: float) -> "_WidthCut | None":
+    """The :class:`_WidthCut` of a query over ``[lo, hi]`` (None without a floor). Regression: it
+    covers a turn past ``hi``, where a contact's arc over a full turn may end (ContactData.arcs);
+    cut at ``hi``, a hide lost the part of an arc past 2π that held its best placement."""
+    return _WidthCut(best.hull, best.breaks, floor, lo, hi + 2 * math.pi) if np.isfinite(floor) else None
 
 
 def _least_height(arcs, hull: np.ndarray, breaks: np.ndarray) -> float:
@@ -568,19 +599,24 @@ def _least_height(arcs, hull: np.ndarray, breaks: np.ndarray) -> float:
     return float((Y.max(axis=1) - Y.min(axis=1)).min())
 
 
-def _pieces(a: float, b: float, breaks: np.ndarray, hull: np.ndarray, pick):
-    """[a, b] cut at the ``breaks`` inside it: each piece's ends and middle, and the hull vertex
+def _pieces(arcs, breaks: np.ndarray, hull: np.ndarray, pick):
+    """The arcs cut at the ``breaks`` inside them: each piece's ends and middle, and the hull vertex
     ``pick`` (np.argmax or np.argmin) chooses by x at the middle, the same all along the piece."""
-    inner = a + np.mod(breaks - a, 2 * math.pi)
-    t = np.concatenate([[a], np.sort(inner[inner < b]), [b]])
-    t0, t1 = t[:-1], t[1:]
+    t0s, t1s = [], []
+    for a, b in arcs:
+        inner = a + np.mod(breaks - a, 2 * math.pi)
+        t = np.concatenate([[a], np.sort(inner[inner < b]), [b]])
+        t0s.append(t[:-1])
+        t1s.append(t[1:])
+    t0, t1 = np.concatenate(t0s), np.concatenate(t1s)
     mid = 0.5 * (t0 + t1)
     X = np.cos(mid)[:, None] * hull[None, :, 0] - np.sin(mid)[:, None] * hull[None, :, 1]
     return t0, t1, mid, hull[pick(X, axis=1)]
 
 
-def _sinusoid_at_most(t0, t1, mid, A, B, C) -> list[tuple[float, float]]:
-    """Where ``C + A cos θ − B sin θ <= 0`` on each piece [t0, t1] (arrays, one sinusoid a piece)."""
+def _sinusoid_at_most(t0, t1, mid, A, B, C) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``C + A cos θ − B sin θ <= 0`` on each piece [t0, t1] (arrays, one sinusoid a piece), as
+    arrays of interval ends."""
     R = np.hypot(A, B)
     # C + R cos(θ + ψ), ψ = atan2(B, A), is least at θ = π − ψ and at most 0 within acos(C / R) of it
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -588,37 +624,33 @@ def _sinusoid_at_most(t0, t1, mid, A, B, C) -> list[tuple[float, float]]:
     width = np.where(R > 0, width, math.pi if C <= 0 else 0.0)
     centre = math.pi - np.arctan2(B, A)
     centre = centre + 2 * math.pi * np.round((mid - centre) / (2 * math.pi))  # the copy nearest the piece
-    out = []
-    for k in (-1.0, 0.0, 1.0):
-        lo = np.maximum(t0, centre + k * 2 * math.pi - width)
-        hi = np.minimum(t1, centre + k * 2 * math.pi + width)
-        ok = (hi >= lo) & (width > 0)
-        out.extend(zip(lo[ok].tolist(), hi[ok].tolist()))
-    return out
+    k = np.array([-2 * math.pi, 0.0, 2 * math.pi])[:, None]
+    lo = np.maximum(t0, centre + k - width).ravel()
+    hi = np.minimum(t1, centre + k + width).ravel()
+    ok = (hi >= lo) & np.tile(width > 0, 3)
+    return lo[ok], hi[ok]
 
 
-def _merge(intervals) -> list[tuple[float, float]]:
+def _merge(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The union of closed intervals, as sorted disjoint ones (touching ones joined)."""
-    out: list[list[float]] = []
-    for lo, hi in sorted(intervals):
-        if out and lo <= out[-1][1]:
-            out[-1][1] = max(out[-1][1], hi)
-        else:
-            out.append([lo, hi])
-    return [(lo, hi) for lo, hi in out]
+    if len(lo) == 0:
+        return lo, hi
+    o = np.argsort(lo, kind="stable")
+    lo, hi = lo[o], hi[o]
+    reach = np.maximum.accumulate(hi)
+    start = np.concatenate([[True], lo[1:] > reach[:-1]])
+    first = np.flatnonzero(start)
+    return lo[first], np.maximum.reduceat(hi, first)
 
 
-def _intersect(u, v) -> list[tuple[float, float]]:
-    """The intersection of two sorted lists of disjoint closed intervals."""
-    out, i, j = [], 0, 0
-    while i < len(u) and j < len(v):
-        lo, hi = max(u[i][0], v[j][0]), min(u[i][1], v[j][1])
-        if lo <= hi:
-            out.append((lo, hi))
-        if u[i][1] < v[j][1]:
-            i += 1
-        else:
-            j += 1
+def _intersect(lo, hi, wlo, whi) -> list[tuple[float, float]]:
+    """The intersection of two sorted lists of disjoint closed intervals (as arrays of ends)."""
+    out = []
+    j0s = np.searchsorted(whi, lo, side="left")  # the first of the second whose end is at least lo
+    j1s = np.searchsorted(wlo, hi, side="right")  # past the last whose start is at most hi
+    for a, b, j0, j1 in zip(lo.tolist(), hi.tolist(), j0s.tolist(), j1s.tolist()):
+        for j in range(j0, j1):
+            out.append((max(a, float(wlo[j])), min(b, float(whi[j]))))
     return out
 
 
@@ -667,6 +699,56 @@ class _CutRate:
         self.kept += sum(b - a for a, b in after)
 
 
+#: contacts asked at once whether the discs already rule them out (:func:`_dead`)
+_DEAD_BATCH = 256
+
+
+def _margins(best: _Best, size: float) -> tuple[float, float]:
+    """Past the incumbent's x: the ties the objective accepts (xtol, and the face candidates' 1e-6),
+    with room to spare, and a margin well past them for cutting a contact's segment."""
+    x = best.best[0]
+    ties = 4 * (best.xtol + 1e-6 * max(1.0, abs(x)))
+    return ties, ties + 0.01 * size
+
+
+def _dead(builder, contacts, which, own, allowed, discs, best: _Best, widths: _WidthCut, size, lo, hi,
+          cut_rate: _CutRate):
+    """For the contacts ``which``: no placement of theirs can beat the incumbent, by the discs.
+
+    Each is cut, as the sweep's loop cuts it, to the stretch of its segment (:func:`_within`) and
+    the angles of the width bound (:class:`_WidthCut`) where it may beat the incumbent, and
+    :func:`fits.clear_nowhere` asks the first level of ``disc_arcs``' cells over them all at once.
+    Points outside those are worse than the incumbent; inside, a disc overlaps. (The contact's own
+    bound cuts its angles a little more, but is made one contact at a time.) What the discs cut is
+    counted in ``cut_rate`` as disc_arcs' cuts are.
+    """
+    x = best.best[0]
+    ties, margin = _margins(best, size)
+    wlo, whi = widths.at_most(x + ties)
+    out = np.zeros(len(which), dtype=bool)
+    cds, arcs_list, pos = [], [], []
+    for k, i in enumerate(which):
+        cd = _within(builder, contacts[i], float(own[i]) - contacts[i].x_lower, x + margin)
+        if cd is None:
+            out[k] = True
+            continue
+        arcs = cd.arcs(lo, hi, builder.tol.angle)
+        if arcs:
+            arcs = _intersect(np.array([a for a, _ in arcs]), np.array([b for _, b in arcs]), wlo, whi)
+        if not arcs:
+            out[k] = True
+            continue
+        cds.append(cd)
+        arcs_list.append(arcs)
+        pos.append(k)
+    if cds:
+        gone = clear_nowhere(allowed, cds, arcs_list, discs)
+        out[np.array(pos)] = gone
+        for arcs in (arcs for arcs, g in zip(arcs_list, gone) if g):
+            cut_rate.count(arcs, [])
+    return out
+
+
 def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
                          angle_range: tuple[float, float] = FULL_TURN, seed_angles: int = 16,
                          stop=None) -> FreeVertex | None:
@@ -708,6 +790,7 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     floor = -np.inf if obstacles.container is None else obstacles.container.bounds[0] - slack
     floor_y = -np.inf if obstacles.container is None else obstacles.container.bounds[1] - slack
     own, width = _bounds(builder, contacts, lo, hi, tol.angle, (best.hull, best.breaks), floor)
+    widths = _width_cut(best, floor, lo, hi)
     bounds = np.maximum(own, width)
     order = np.argsort(bounds, kind="stable")
     if seed_angles:
@@ -720,21 +803,31 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
                 best.offer(float(theta), v.x, v.y, v.contacts, False)
     stats = {"contacts_swept": 0, "pairs": 0, "slabs": 0, "quartics": 0}
     size = float(builder.reach_vertex.max()) if len(builder.reach_vertex) else 0.0
-    for i in order:
+    dead = np.zeros(len(contacts), dtype=bool)
+    tested = 0  # contacts of ``order`` before this one were asked whether they are dead
+    for n, i in enumerate(order):
         if not np.isfinite(bounds[i]) or (best.best is not None and bounds[i] > best.best[0] + best.xtol):
             break
         if stop is not None and stop():
             raise Interrupted("bottom_left_rotating: stopped")
+        if best.best is not None and widths is not None and n >= tested and cut_rate.useful():
+            # the next contacts at once: those whose discs are already proven overlapping by the
+            # first level of disc_arcs' cells over the angles and stretch the incumbent leaves them
+            tested = n + _DEAD_BATCH
+            dead[order[n:tested]] = _dead(builder, contacts, order[n:tested], own, allowed, discs, best, widths,
+                                          size, lo, hi, cut_rate)
+        if dead[i]:
+            continue
         cd = contacts[i]
         if best.best is not None:
             # a margin well past the ties the objective accepts (xtol, and the face candidates' 1e-6)
             x = best.best[0]
-            ties = 4 * (best.xtol + 1e-6 * max(1.0, abs(x)))
-            margin = ties + 0.01 * size
+            ties, margin = _margins(best, size)
             cd = _within(builder, cd, float(own[i]) - cd.x_lower, x + margin)
             if cd is None:
                 continue
-            arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + ties, best.hull, best.breaks, floor)
+            arcs = _arcs_within(builder, cd, cd.arcs(lo, hi, tol.angle), x + ties, best.hull, best.breaks, floor,
+                                widths)
             if bounds[i] >= x - best.xtol and np.isfinite(floor_y):
                 # it cannot beat the incumbent's x by more than the ties: only its y can, and above the
                 # container's floor the part's max y is at least its height at those angles (a
