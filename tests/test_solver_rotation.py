@@ -294,6 +294,31 @@ def test_bottom_left_rotating_beats_every_sampled_angle_and_is_feasible():
     assert _objective(part, full.angle, full.x, full.y)[0] == pytest.approx(best[0], abs=1e-7)
 
 
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+@given(scenes(), st.booleans())
+def test_bottom_left_rotating_is_the_whole_free_spaces_bottom_left(scene, nearly_round):
+    """Every cut bottom_left_rotating makes (the contacts' bounds and the width and height ones, the
+    angles they allow, the discs' verdicts on many contacts at once, a contact's stretch along its
+    edge) keeps its answer the best of the whole free space's faces and vertices: the same
+    objective, x then y, within the ties the objective accepts; on random scenes, and with a
+    nearly round 24-gon as the part."""
+    part, obs = scene
+    if nearly_round:
+        part = regular(24, 0.7, 0.05)
+    tol = tol_for(obs)
+    bl = bottom_left_rotating(part, obs, tol)
+    full = rotational_free_space(part, obs, tol).bottom_left()
+    assert (bl is None) == (full is None)
+    if bl is None:
+        return
+    ours, theirs = _objective(part, bl.angle, bl.x, bl.y), _objective(part, full.angle, full.x, full.y)
+    ties = 64 * tol.position
+    assert ours[0] <= theirs[0] + ties
+    assert ours[0] < theirs[0] - ties or ours[1] <= theirs[1] + ties
+    poly = part.placed(bl.angle, bl.x, bl.y).to_shapely()
+    assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
+
+
 def test_contact_lower_bounds_hold_and_are_tight():
     """The lower bound of each contact's objective, computed exactly at the hull's breakpoints, is
     never above the least value a dense sampling of (θ, ξ) finds, and is that value where the
