@@ -431,6 +431,39 @@ def test_the_width_cut_holds_the_arcs_past_a_full_turn():
     assert past > 0
 
 
+@pytest.mark.parametrize("floor", [-np.inf, 0.0])
+def test_the_bounds_of_every_contact_at_once_are_those_of_each_alone(floor):
+    """_bounds takes each arc's least value at the break angles by a range minimum over values made
+    once: the same bounds as the contact by contact evaluation at its arc's ends and breaks."""
+    from polyplace_cli.solver.rotation import _bound_ends, _bounds, _hull_breaks
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    part = regular(9, 0.6, 0.1)
+    obs = ObstacleSet(rect(0, 0, 3.5, 2.5), (rect(0, 0, 1.2, 1.0), star(3, 0.3, 0.6, 0.5, 2.5, 1.5)))
+    tol = tol_for(obs)
+    b = ContactBuilder(part, obs, tol)
+    contacts = b.contacts()
+    hull, breaks = _hull_breaks(part)
+    own, width = _bounds(b, contacts, 0.0, 2 * math.pi, tol.angle, (hull, breaks), floor)
+    both = np.concatenate([breaks, breaks + math.pi])
+    pts = b.P.points
+    for cd, o, w in zip(contacts, own, width):
+        arcs = [(a, c) for a, c in cd.arcs(0.0, 2 * math.pi, tol.angle) if c > a + tol.angle]
+        if not arcs:
+            assert o == np.inf and w == -np.inf
+            continue
+        th = np.concatenate([np.concatenate([[a, c], (a + np.mod(both - a, 2 * math.pi))[a + np.mod(both - a, 2 * math.pi)
+                                                                                         < c]]) for a, c in arcs])
+        X = np.cos(th)[:, None] * hull[:, 0] - np.sin(th)[:, None] * hull[:, 1]
+        H = X.max(axis=1)
+        least = min((H - (np.cos(th) * pts[v, 0] - np.sin(th) * pts[v, 1])).min() for v in _bound_ends(b, cd))
+        assert o == pytest.approx(cd.x_lower + least, abs=1e-9)
+        if np.isfinite(floor):
+            assert w == pytest.approx(floor + (H - X.min(axis=1)).min(), abs=1e-9)
+        else:
+            assert w == -np.inf
+
+
 def test_the_width_and_height_bounds_are_exact():
     """_bounds' second bound (the container's least x + the turned hull's width) and _least_height
     are the least values over each contact's arcs: never above a dense sampling of them, and equal to

@@ -485,30 +485,77 @@ def _bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi:
     the sheet's walls. ``w`` is one sinusoid between the angles where the hull vertex furthest in
     x changes, or the one least (the ``breaks`` and the same + π), and positive, so concave there:
     least at an arc's ends or at those angles, exact as the first.
+
+    Every contact at once: the values at the break angles are made once for every part vertex, and
+    each arc takes the least of those inside it (a range minimum), and of its two ends.
     """
     pts = builder.P.points
     hull, breaks = _hull_breaks(builder.part) if hull_breaks is None else hull_breaks
-    own = np.full(len(contacts), np.inf)
-    width = np.full(len(contacts), -np.inf)
+    n = len(contacts)
+    own = np.full(n, np.inf)
+    width = np.full(n, -np.inf)
     scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) if len(pts) else 1.0
     both = np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)]) if np.isfinite(floor) else breaks
+    owner, A, B = [], [], []
     for i, cd in enumerate(contacts):
-        arcs = [(a, b) for a, b in cd.arcs(lo, hi, atol) if b > a + atol]
-        if not arcs:
-            continue
-        ends = _bound_ends(builder, cd)
-        th = []
-        for a, b in arcs:
-            inner = a + np.mod(both - a, 2 * math.pi)
-            th.append(np.concatenate([[a, b], inner[inner < b]]))
-        th = np.concatenate(th)
-        c, s = np.cos(th)[:, None], np.sin(th)[:, None]
+        for a, b in cd.arcs(lo, hi, atol):
+            if b > a + atol:
+                owner.append(i)
+                A.append(a)
+                B.append(b)
+    if not owner:
+        return own, width
+    owner, A, B = np.array(owner), np.array(A), np.array(B)
+    v0 = np.array([contacts[i].part_vertex for i in owner.tolist()])
+    ve = np.array([contacts[i].contact.kind is ContactKind.VERTEX_EDGE for i in owner.tolist()])
+    v1 = np.where(ve, v0, builder.P.next[v0])
+    # the arcs' ends
+    best = np.full(len(A), np.inf)
+    wbest = np.full(len(A), np.inf)
+    for t in (A, B):
+        for s0 in range(0, len(t), 4096):
+            sl = slice(s0, s0 + 4096)
+            c, s = np.cos(t[sl])[:, None], np.sin(t[sl])[:, None]
+            X = c * hull[None, :, 0] - s * hull[None, :, 1]
+            H = X.max(axis=1)
+            for v in (v0[sl], v1[sl]):
+                best[sl] = np.minimum(best[sl], H - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1]))
+            wbest[sl] = np.minimum(wbest[sl], H - X.min(axis=1))
+    # the break angles inside each arc: a window of the sorted breaks, twice round
+    S = np.sort(np.mod(both, 2 * math.pi))
+    S2 = np.concatenate([S, S + 2 * math.pi])
+    a0 = np.mod(A, 2 * math.pi)
+    k0 = np.searchsorted(S2, a0, side="left")
+    k1 = np.searchsorted(S2, a0 + (B - A), side="left")
+    has = k1 > k0
+    if has.any():
+        c, s = np.cos(S2)[:, None], np.sin(S2)[:, None]
         X = c * hull[None, :, 0] - s * hull[None, :, 1]
         H = X.max(axis=1)
-        best = min(float((H - (c[:, 0] * pts[v, 0] - s[:, 0] * pts[v, 1])).min()) for v in ends)
-        own[i] = cd.x_lower + best - 1e-12 * scale
+        G = H[None, :] - (c[:, 0][None, :] * pts[:, :1] - s[:, 0][None, :] * pts[:, 1:])  # (vertex, break)
+        L = len(S2)
+        flat = np.concatenate([G.ravel(), [np.inf]])
+        idx = np.flatnonzero(has)
+        for v in (v0, v1):
+            starts, ends = v[idx] * L + k0[idx], v[idx] * L + k1[idx]
+            o = np.argsort(starts, kind="stable")
+            mins = np.minimum.reduceat(flat, np.stack([starts[o], ends[o]], axis=1).ravel())[::2]
+            got = np.empty(len(idx))
+            got[o] = mins
+            best[idx] = np.minimum(best[idx], got)
         if np.isfinite(floor):
-            width[i] = floor + float((H - X.min(axis=1)).min()) - 1e-12 * (scale + abs(floor))
+            Wb = np.concatenate([H - X.min(axis=1), [np.inf]])
+            o = np.argsort(k0[idx], kind="stable")
+            mins = np.minimum.reduceat(Wb, np.stack([k0[idx][o], k1[idx][o]], axis=1).ravel())[::2]
+            got = np.empty(len(idx))
+            got[o] = mins
+            wbest[idx] = np.minimum(wbest[idx], got)
+    xl = np.array([contacts[i].x_lower for i in owner.tolist()])
+    np.minimum.at(own, owner, xl + best - 1e-12 * scale)
+    if np.isfinite(floor):
+        width[:] = np.inf
+        np.minimum.at(width, owner, floor + wbest - 1e-12 * (scale + abs(floor)))
+        width[np.isinf(width)] = -np.inf
     return own, width
 
 
