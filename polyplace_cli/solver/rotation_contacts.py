@@ -53,6 +53,12 @@ def _segment_box(A, B, r: float) -> tuple[float, float, float, float]:
     return (min(A[0], B[0]) - r, min(A[1], B[1]) - r, max(A[0], B[0]) + r, max(A[1], B[1]) + r)
 
 
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """``a``, read-only: contacts share views of it."""
+    a.flags.writeable = False
+    return a
+
+
 def _cross(u, v):
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
@@ -193,39 +199,70 @@ class ContactBuilder:
 
     # -- contacts ----------------------------------------------------------------
     def contacts(self) -> list[ContactData]:
+        """Every contact that passes the convexity test, vertex–edge ones first (part vertex, then
+        obstacle edge), then edge–vertex ones (obstacle vertex, then part edge).
+
+        Their arrays are made for all at once and each contact holds read-only views of them (a
+        question on a sheet of 130,000 contacts spent a second making them one at a time)."""
         P, E = self.P, self.E
         out: list[ContactData] = []
         if len(E) == 0:
             return out
-        pp = P.points
+        pp, ep = P.points, E.points
         # vertex-edge: part material cone convex at I_J
         turn_p = _cross(pp - pp[P.prev], pp[P.next] - pp)
-        for J in np.flatnonzero(turn_p > 0):
-            gp, gn = pp[P.prev[J]] - pp[J], pp[P.next[J]] - pp[J]
-            r = self.reach_vertex[J]
-            for k in range(len(E)):
-                A, d = E.points[k], self.ed[k]
-                n = -E.sign[k] * np.array([-d[1], d[0]])  # the free side of e_k
-                valid = np.array([[_dot(gp, n), _cross(gp, n), 0.0], [_dot(gn, n), _cross(gn, n), 0.0]])
-                B = A + d
-                c = Contact(ContactKind.VERTEX_EDGE, int(P.ring[J]), int(P.local[J]), int(E.ring[k]), int(E.local[k]))
-                box = _segment_box(A, B, r)
-                out.append(ContactData(c, A.copy(), -pp[J], d.copy(), np.zeros(2), valid, True, box,
-                                       float(min(A[0], B[0])), int(J), int(k)))
+        Js = np.flatnonzero(turn_p > 0)
+        ed = self.ed
+        n = -E.sign[:, None] * np.stack([-ed[:, 1], ed[:, 0]], axis=1)  # the free side of each e_k
+        A = _frozen(ep.copy())
+        d = _frozen(ed.copy())
+        B = A + d
+        neg_p = _frozen(-pp)
+        zero = _frozen(np.zeros(2))
+        if len(Js):
+            gp, gn = pp[P.prev[Js]] - pp[Js], pp[P.next[Js]] - pp[Js]
+            valid = np.zeros((len(Js), len(E), 2, 3))
+            valid[:, :, 0, 0] = gp[:, None, 0] * n[None, :, 0] + gp[:, None, 1] * n[None, :, 1]
+            valid[:, :, 0, 1] = gp[:, None, 0] * n[None, :, 1] - gp[:, None, 1] * n[None, :, 0]
+            valid[:, :, 1, 0] = gn[:, None, 0] * n[None, :, 0] + gn[:, None, 1] * n[None, :, 1]
+            valid[:, :, 1, 1] = gn[:, None, 0] * n[None, :, 1] - gn[:, None, 1] * n[None, :, 0]
+            valid = _frozen(valid)
+            r = self.reach_vertex[Js][:, None]
+            lo_x, lo_y = np.minimum(A[:, 0], B[:, 0]), np.minimum(A[:, 1], B[:, 1])
+            hi_x, hi_y = np.maximum(A[:, 0], B[:, 0]), np.maximum(A[:, 1], B[:, 1])
+            boxes = np.stack([lo_x - r, lo_y - r, hi_x + r, hi_y + r], axis=-1).tolist()
+            x_lower = lo_x.tolist()
+            e_ring, e_local = E.ring.tolist(), E.local.tolist()
+            for a, J in enumerate(Js.tolist()):
+                ring, local, row, box = int(P.ring[J]), int(P.local[J]), valid[a], boxes[a]
+                for k in range(len(E)):
+                    c = Contact(ContactKind.VERTEX_EDGE, ring, local, e_ring[k], e_local[k])
+                    out.append(ContactData(c, A[k], neg_p[J], d[k], zero, row[k], True, tuple(box[k]), x_lower[k],
+                                           J, k))
         # edge-vertex: obstacle forbidden cone convex at E_S
-        ep = E.points
         turn_e = E.sign * _cross(ep - ep[E.prev], ep[E.next] - ep)
-        for S in np.flatnonzero(turn_e > 0):
-            gp, gn = ep[E.prev[S]] - ep[S], ep[E.next[S]] - ep[S]
-            for t in range(len(P)):
-                A, w = pp[t], self.pw[t]
-                m = np.array([w[1], -w[0]])  # the part's exterior side of its edge
-                valid = np.array([[_dot(m, gp), _cross(m, gp), 0.0], [_dot(m, gn), _cross(m, gn), 0.0]])
-                r = self.reach_edge[t]
-                Ep = ep[S]
-                c = Contact(ContactKind.EDGE_VERTEX, int(P.ring[t]), int(P.local[t]), int(E.ring[S]), int(E.local[S]))
-                box = (Ep[0] - r, Ep[1] - r, Ep[0] + r, Ep[1] + r)
-                out.append(ContactData(c, Ep.copy(), -A, np.zeros(2), -w, valid, True, box, float(Ep[0]), int(t), int(S)))
+        Ss = np.flatnonzero(turn_e > 0)
+        if len(Ss):
+            pw = self.pw
+            m = np.stack([pw[:, 1], -pw[:, 0]], axis=1)  # the part's exterior side of each edge
+            gp, gn = ep[E.prev[Ss]] - ep[Ss], ep[E.next[Ss]] - ep[Ss]
+            valid = np.zeros((len(Ss), len(P), 2, 3))
+            valid[:, :, 0, 0] = m[None, :, 0] * gp[:, None, 0] + m[None, :, 1] * gp[:, None, 1]
+            valid[:, :, 0, 1] = m[None, :, 0] * gp[:, None, 1] - m[None, :, 1] * gp[:, None, 0]
+            valid[:, :, 1, 0] = m[None, :, 0] * gn[:, None, 0] + m[None, :, 1] * gn[:, None, 1]
+            valid[:, :, 1, 1] = m[None, :, 0] * gn[:, None, 1] - m[None, :, 1] * gn[:, None, 0]
+            valid = _frozen(valid)
+            neg_w = _frozen(-pw)
+            r = self.reach_edge
+            p_ring, p_local = P.ring.tolist(), P.local.tolist()
+            for a, S in enumerate(Ss.tolist()):
+                ex, ey = float(ep[S, 0]), float(ep[S, 1])
+                boxes = np.stack([ex - r, ey - r, ex + r, ey + r], axis=-1).tolist()
+                ring, local, row = int(E.ring[S]), int(E.local[S]), valid[a]
+                for t in range(len(P)):
+                    c = Contact(ContactKind.EDGE_VERTEX, p_ring[t], p_local[t], ring, local)
+                    out.append(ContactData(c, A[S], neg_p[t], zero, neg_w[t], row[t], True, tuple(boxes[t]), ex,
+                                           t, S))
         return out
 
     def restricted(self, cd: ContactData, a: float, b: float) -> ContactData:
