@@ -7,6 +7,8 @@ import math
 import mpmath
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from polyplace_cli.solver.trig import (
     TWO_PI,
@@ -183,3 +185,21 @@ def test_merge_angles_joins_runs_and_wraps():
     t = merge_angles([0.1, 0.1 + 1e-14, 3.0, TWO_PI - 1e-14, 1e-15], tol=1e-12)
     assert len(t) == 3
     assert t[0] == pytest.approx(1e-15, abs=1e-13)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.floats(-3, 3), st.floats(-3, 3), st.floats(-4, 4)), min_size=1, max_size=30),
+       st.lists(st.tuples(st.floats(0, 2 * math.pi), st.floats(0, 0.5)), min_size=1, max_size=3))
+def test_the_forms_left_unsolved_have_no_root_in_the_arcs(forms, arcs):
+    """rotation_sweep._cs_near drops only cs forms none of whose roots cs_roots reports lies within
+    the tolerance of an arc (so a sweep over those arcs sees every event it saw before)."""
+    from polyplace_cli.solver.rotation_sweep import _cs_near
+
+    f = np.array(forms, dtype=float)
+    arcs = [(a, a + w) for a, w in arcs]
+    atol = 1e-9
+    kept = set(_cs_near(f, arcs, atol).tolist())
+    idx, th = cs_roots(f, atol)
+    for i, t in zip(idx.tolist(), th.tolist()):
+        if any((t - a) % (2 * math.pi) <= (b - a) + atol or (a - t) % (2 * math.pi) <= atol for a, b in arcs):
+            assert i in kept, (f[i], t, arcs)

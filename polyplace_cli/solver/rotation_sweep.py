@@ -142,7 +142,15 @@ class ContactSweep:
             PQ[..., 2] -= sg * tau
             lin.append(PQ.reshape(-1, 3))  # β − α = 0: a bound crosses ξ = 1
             owner += [np.repeat(np.arange(K), 4)] * 2
-        i1, t1 = cs_roots(np.concatenate(lin), self.tol.angle)
+        lin = np.concatenate(lin)
+        if arcs:
+            # only the roots within the arcs are ever used: a form that provably has none there is not
+            # solved (the bound cuts leave a round part's contacts arcs of a thousandth of a radian)
+            near = _cs_near(lin, arcs, self.tol.angle)
+            i1, t1 = cs_roots(lin[near], self.tol.angle)
+            i1 = near[i1]
+        else:
+            i1, t1 = cs_roots(lin, self.tol.angle)
         p1 = np.concatenate(owner)[i1]
         # which signs of D occur over the arcs, per pair
         need = np.ones((K, 2), dtype=bool)
@@ -892,6 +900,21 @@ class ContactSweep:
                 merged.append(leaf)
         self.slab_count += len(merged)
         return merged
+
+
+def _cs_near(forms: np.ndarray, arcs, atol: float) -> np.ndarray:
+    """Indices of the cs forms ``a cos θ + b sin θ + c`` that may have a root :func:`cs_roots` reports
+    within ``atol`` of one of ``arcs``: by the slope bound ``|f'| <= hypot(a, b)``, a form whose value
+    at an arc's middle passes its residual by more than the slope times the half-width has none
+    there (the test of :meth:`ContactSweep._clear_radius`)."""
+    R = np.hypot(forms[:, 0], forms[:, 1])
+    resid = 10 * ROOT_RESIDUAL * np.abs(forms).sum(axis=1)
+    near = np.zeros(len(forms), dtype=bool)
+    for a, b in arcs:
+        m, h = 0.5 * (a + b), 0.5 * (b - a)
+        v = np.abs(forms[:, 0] * math.cos(m) + forms[:, 1] * math.sin(m) + forms[:, 2])
+        near |= v - resid <= R * (h + 4 * atol)
+    return np.flatnonzero(near)
 
 
 def _unwrap_into(th: np.ndarray, lo: float, hi: float) -> np.ndarray:
