@@ -805,14 +805,18 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     ends of its angle range, and the least objective along each bounding curve.
     The fixed-angle bottom-left at ``seed_angles`` angles gives a first
     feasible incumbent; contacts are then swept in order of a lower bound of
-    the objective and the search stops once no later contact can beat it.
-    Each contact is swept only where it could: its segment cut to the ξ
-    (:func:`_within`) and its arcs to the angles (:func:`_arcs_within`) where
-    the bound allows the incumbent to be beaten, and to those where the part's
-    inscribed disc and a few more inside it may all be clear of every forbidden piece
-    (:func:`fits.disc_arcs`).
-    A part whose disc or long segments fit no free point is answered at once
-    (:func:`fits.fits_nowhere`).
+    the objective (the contact's own, and the part's width above the
+    container's least x: :func:`_bounds`) and the search stops once no later
+    contact can beat it. Each contact is swept only where it could: its
+    segment cut to the ξ (:func:`_within`) and its arcs to the angles
+    (:func:`_arcs_within`) where the bounds allow the incumbent to be beaten,
+    and to those, and the stretch of its edge, where the part's inscribed
+    disc and a few more inside it may all be clear of every forbidden piece
+    (:func:`fits.disc_arcs`; asked for many contacts at once first,
+    :func:`_dead`). A contact that can only tie the incumbent's x is not
+    swept when the part's height above the container's least y cannot beat
+    its y either (the ties of a nearly round part). A part whose disc or long
+    segments fit no free point is answered at once (:func:`fits.fits_nowhere`).
 
     ``stop``: a callable asked before each contact's sweep and between its
     batches of slabs; when it says so the query raises :class:`Interrupted`
@@ -867,7 +871,6 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
             continue
         cd = contacts[i]
         if best.best is not None:
-            # a margin well past the ties the objective accepts (xtol, and the face candidates' 1e-6)
             x = best.best[0]
             ties, margin = _margins(best, size)
             cd = _within(builder, cd, float(own[i]) - cd.x_lower, x + margin)
