@@ -285,6 +285,38 @@ def test_the_discs_together_keep_every_angle_where_the_part_is_feasible():
     assert many < one
 
 
+def test_disc_arcs_with_an_objective_keep_every_clear_placement_under_the_limit():
+    """With ``objective=(hull, limit)`` disc_arcs also drops the cells where the turned part's max x
+    stays above the limit: every sampled (θ, ξ) where the disc is clear and the part's max x is at
+    most the limit still has its angle kept and its ξ within the extent; and it cuts more than the
+    discs alone."""
+    from polyplace_cli.solver.rotation import _hull_breaks
+
+    part = rect(0, 0, 1.6, 1.0)
+    centre, r = fits.inscribed_disc(part)
+    hull = _hull_breaks(part)[0]
+    alone = with_limit = 0.0
+    for allowed, cd, arcs in _crowded_contacts(part):
+        th = np.concatenate([np.linspace(a, b, 361) for a, b in arcs])
+        xi = np.linspace(0, 1, 41)
+        T, X = np.meshgrid(th, xi, indexing="ij")
+        u = cd.position(T, X)
+        c, s = np.cos(T), np.sin(T)
+        wx = u[..., 0] + c * centre[0] - s * centre[1]
+        wy = u[..., 1] + s * centre[0] + c * centre[1]
+        clear = allowed.distances(wx.ravel(), wy.ravel()).reshape(T.shape) >= r
+        far = u[..., 0] + (c[..., None] * part.outer[:, 0] - s[..., None] * part.outer[:, 1]).max(axis=-1)
+        limit = float(np.median(far))
+        kept, (x0, x1) = fits.disc_arcs(allowed, cd, arcs, [(centre, r)], extent=True, objective=(hull, limit))
+        need = clear & (far <= limit)
+        for t, x in zip(T[need], X[need]):
+            assert any(lo - 1e-12 <= t <= hi + 1e-12 for lo, hi in kept), (cd.contact, t)
+            assert x0 - 1e-12 <= x <= x1 + 1e-12, (cd.contact, x)
+        alone += sum(b - a for a, b in fits.disc_arcs(allowed, cd, arcs, [(centre, r)]))
+        with_limit += sum(b - a for a, b in kept)
+    assert with_limit < 0.9 * alone
+
+
 def test_contacts_the_discs_rule_out_at_once(monkeypatch):
     """clear_nowhere asks the first level of disc_arcs' cells of many contacts at once: a contact it
     rules out is one disc_arcs keeps no angle of, and has no sampled feasible placement; on a crowded

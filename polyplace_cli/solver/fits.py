@@ -303,7 +303,7 @@ def probe_discs(shape: Shape, extra: int = PROBES, floor: float = PROBE_FLOOR,
 
 
 def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, float]], max_cells: int = 1024,
-              extent: bool = False):
+              extent: bool = False, objective: tuple[np.ndarray, float] | None = None):
     """The parts of a contact's ``arcs`` where each of the part's ``discs`` ``(centre, radius)`` may
     be as far from every eroded piece as its radius, at one place along the contact.
 
@@ -315,6 +315,12 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
     arcs. On a hide of baldacci1 the inscribed disc alone left 331 of 2,739 radians of arcs to
     sweep (2,046 of 2,962 contacts none) in a question proving no place; with four more discs
     (probe_discs) none, and the question took 1.3 s instead of 10.
+
+    ``extent``: also return the stretch ``(ξ0, ξ1)`` of the contact the cells left span.
+    ``objective`` ``(hull, limit)``: cells where the turned part's max x (over its ``hull``, Lipschitz
+    as a disc centre is) stays above ``limit`` are dropped too: nothing there beats an incumbent
+    of that x (a star's contacts along a crowded sheet edge had discs clear a third of the way,
+    every such cell past the incumbent).
     """
     discs = [(c, r) for c, r in discs if r > 0]
     if not discs or not arcs:
@@ -334,6 +340,16 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
         wy = cd.U0[1] + s * A1[:, :1] + c * A1[:, 1:] + x[None, :] * ey
         return allowed.distances(wx.ravel(), wy.ravel()).reshape(wx.shape)
 
+    if objective is not None:
+        AH = cd.U1[None, :] + objective[0]  # the hull's vertices about the contact's point
+        LH_t = float(np.maximum(np.hypot(AH[:, 0], AH[:, 1]), np.hypot(AH[:, 0] + cd.f[0], AH[:, 1] + cd.f[1])).max())
+        limit = objective[1] + 1e-9 * (scale + abs(objective[1]) + float(np.abs(AH).max()))
+
+    def far(t, x):
+        c, s = np.cos(t)[None, :], np.sin(t)[None, :]
+        ex = cd.e[0] + c * cd.f[0] - s * cd.f[1]
+        return (cd.U0[0] + c * AH[:, :1] - s * AH[:, 1:] + x[None, :] * ex).max(axis=0)
+
     out = []
     xlo, xhi = math.inf, -math.inf
     for a, b in arcs:
@@ -348,6 +364,10 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
             reach = L_t * ht + L_x * hx + slack
             live = (g + reach >= R).all(axis=0)
             sure = live & (g - reach >= R).all(axis=0)
+            if objective is not None:
+                F, reach_f = far(t, x), LH_t * ht + L_x * hx
+                live &= F - reach_f <= limit
+                sure &= live & (F + reach_f <= limit)
             sure_t.append(t[sure])
             sure_h.append(np.full(int(sure.sum()), ht))
             if sure.any():

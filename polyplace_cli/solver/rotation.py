@@ -890,7 +890,8 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
         # it, as long as that cuts: where they are clear nearly everywhere it is only a cost
         if cut_rate.useful():
             before = arcs
-            arcs, (xa, xb) = disc_arcs(allowed, cd, arcs, discs, extent=True)
+            arcs, (xa, xb) = disc_arcs(allowed, cd, arcs, discs, extent=True,
+                                       objective=None if best.best is None else (best.hull, x + ties))
             cut_rate.count(before, arcs)
             if arcs and cd.contact.kind is ContactKind.VERTEX_EDGE and xb - xa < 0.8:
                 cd = builder.restricted(cd, xa, xb)
