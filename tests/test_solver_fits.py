@@ -207,6 +207,18 @@ def _crowded_contacts(part):
             yield allowed, cd, arcs
 
 
+def _disc_samples(allowed, cd, arcs, centre, r, n_theta):
+    """A grid of (θ, ξ) over the contact's arcs (n_theta angles an arc, 41 ξ): the angles, the grid,
+    the part's reference point there, and where the disc (centre, r) is clear of the pieces."""
+    th = np.concatenate([np.linspace(a, b, n_theta) for a, b in arcs])
+    T, X = np.meshgrid(th, np.linspace(0, 1, 41), indexing="ij")
+    u = cd.position(T, X)
+    c, s = np.cos(T), np.sin(T)
+    wx = u[..., 0] + c * centre[0] - s * centre[1]
+    wy = u[..., 1] + s * centre[0] + c * centre[1]
+    return th, T, X, u, allowed.distances(wx.ravel(), wy.ravel()).reshape(T.shape) >= r
+
+
 def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_contact():
     """disc_arcs leaves out of a contact's sweep the angles where the part's disc, wherever it is along
     the contact, comes nearer an eroded piece than its radius: at every angle where a dense sampling
@@ -219,14 +231,7 @@ def test_disc_arcs_keep_every_angle_where_the_disc_is_clear_somewhere_on_the_con
     narrow = 0
     for allowed, cd, arcs in _crowded_contacts(part):
         kept = fits.disc_arcs(allowed, cd, arcs, [(centre, r)])
-        th = np.concatenate([np.linspace(a, b, 721) for a, b in arcs])
-        xi = np.linspace(0, 1, 41)
-        T, X = np.meshgrid(th, xi, indexing="ij")
-        u = cd.position(T, X)
-        c, s = np.cos(T), np.sin(T)
-        wx = u[..., 0] + c * centre[0] - s * centre[1]
-        wy = u[..., 1] + s * centre[0] + c * centre[1]
-        clear_at = allowed.distances(wx.ravel(), wy.ravel()).reshape(T.shape) >= r
+        th, T, X, u, clear_at = _disc_samples(allowed, cd, arcs, centre, r, 721)
         clear = clear_at.any(axis=1)
         need = th[clear]
         inside = np.zeros(len(need), dtype=bool)
@@ -297,14 +302,8 @@ def test_disc_arcs_with_an_objective_keep_every_clear_placement_under_the_limit(
     hull = _hull_breaks(part)[0]
     alone = with_limit = 0.0
     for allowed, cd, arcs in _crowded_contacts(part):
-        th = np.concatenate([np.linspace(a, b, 361) for a, b in arcs])
-        xi = np.linspace(0, 1, 41)
-        T, X = np.meshgrid(th, xi, indexing="ij")
-        u = cd.position(T, X)
+        _, T, X, u, clear = _disc_samples(allowed, cd, arcs, centre, r, 361)
         c, s = np.cos(T), np.sin(T)
-        wx = u[..., 0] + c * centre[0] - s * centre[1]
-        wy = u[..., 1] + s * centre[0] + c * centre[1]
-        clear = allowed.distances(wx.ravel(), wy.ravel()).reshape(T.shape) >= r
         far = u[..., 0] + (c[..., None] * part.outer[:, 0] - s[..., None] * part.outer[:, 1]).max(axis=-1)
         limit = float(np.median(far))
         kept, (x0, x1) = fits.disc_arcs(allowed, cd, arcs, [(centre, r)], extent=True, objective=(hull, limit))
