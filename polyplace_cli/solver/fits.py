@@ -345,16 +345,15 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
         LH_t = float(np.maximum(np.hypot(AH[:, 0], AH[:, 1]), np.hypot(AH[:, 0] + cd.f[0], AH[:, 1] + cd.f[1])).max())
         limit = objective[1] + 1e-9 * (scale + abs(objective[1]) + float(np.abs(AH).max()))
 
-    def far(t, x):
-        c, s = np.cos(t)[None, :], np.sin(t)[None, :]
-        ex = cd.e[0] + c * cd.f[0] - s * cd.f[1]
-        return (cd.U0[0] + c * AH[:, :1] - s * AH[:, 1:] + x[None, :] * ex).max(axis=0)
+        def far(t, x):
+            c, s = np.cos(t)[None, :], np.sin(t)[None, :]
+            ex = cd.e[0] + c * cd.f[0] - s * cd.f[1]
+            return (cd.U0[0] + c * AH[:, :1] - s * AH[:, 1:] + x[None, :] * ex).max(axis=0)
 
     out = []
     xlo, xhi = math.inf, -math.inf
     for a, b in arcs:
-        nt = max(1, math.ceil(float(((b - a) * L_t / R).max())))
-        nx = max(1, math.ceil(float((L_x / R).max())))
+        nt, nx = (int(v) for v in _first_grid(np.float64(b - a), L_t[:, 0], np.float64(L_x), R[:, 0]))
         ht, hx = 0.5 * (b - a) / nt, 0.5 / nx
         gt, gx = np.meshgrid(a + (2 * np.arange(nt) + 1) * ht, (2 * np.arange(nx) + 1) * hx)
         t, x = gt.ravel(), gx.ravel()
@@ -367,7 +366,7 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
             if objective is not None:
                 F, reach_f = far(t, x), LH_t * ht + L_x * hx
                 live &= F - reach_f <= limit
-                sure &= live & (F + reach_f <= limit)
+                sure &= F + reach_f <= limit
             sure_t.append(t[sure])
             sure_h.append(np.full(int(sure.sum()), ht))
             if sure.any():
@@ -399,6 +398,15 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
     if extent:
         return out, (max(xlo, 0.0), min(xhi, 1.0))
     return out
+
+
+def _first_grid(span, L_t, L_x, R):
+    """disc_arcs' first grid over an arc of ``span`` radians and the whole segment: ``nt`` x ``nx``
+    cells, each no wider than the discs' radii ``R`` (``(k,)``) allow by the Lipschitz constants
+    ``L_t`` (``(..., k)``, per disc) and ``L_x`` (``(...)``)."""
+    nt = np.maximum(1, np.ceil((span[..., None] * L_t / R).max(axis=-1))).astype(np.int64)
+    nx = np.maximum(1, np.ceil((L_x[..., None] / R).max(axis=-1))).astype(np.int64)
+    return nt, nx
 
 
 #: cells clear_nowhere evaluates at once (times the discs, points for the distances)
@@ -433,9 +441,7 @@ def clear_nowhere(allowed: AllowedRegion, cds, arcs_list, discs: list[tuple[np.n
         return np.ones(n, dtype=bool)
     a = np.array([lo for arcs in arcs_list for lo, _ in arcs])
     b = np.array([hi for arcs in arcs_list for _, hi in arcs])
-    # disc_arcs' first grid of each arc: nt x nx cells
-    nt = np.maximum(1, np.ceil(((b - a)[:, None] * L_t[owner] / R[None, :]).max(axis=1))).astype(np.int64)
-    nx = np.maximum(1, np.ceil((L_x[owner][:, None] / R[None, :]).max(axis=1))).astype(np.int64)
+    nt, nx = _first_grid(b - a, L_t[owner], L_x[owner], R)
     counts = nt * nx
     if counts.sum() > _CELLS_AT_ONCE and n > 1:  # memory stays bounded: half the contacts at a time
         h = n // 2

@@ -495,7 +495,7 @@ def _bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi:
     own = np.full(n, np.inf)
     width = np.full(n, -np.inf)
     scale = float(np.abs(hull).max()) + float(np.abs(pts).max()) if len(pts) else 1.0
-    both = np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)]) if np.isfinite(floor) else breaks
+    both = _extreme_breaks(breaks) if np.isfinite(floor) else breaks
     owner, A, B = [], [], []
     for i, cd in enumerate(contacts):
         for a, b in cd.arcs(lo, hi, atol):
@@ -534,22 +534,11 @@ def _bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi:
         H = X.max(axis=1)
         G = H[None, :] - (c[:, 0][None, :] * pts[:, :1] - s[:, 0][None, :] * pts[:, 1:])  # (vertex, break)
         L = len(S2)
-        flat = np.concatenate([G.ravel(), [np.inf]])
         idx = np.flatnonzero(has)
         for v in (v0, v1):
-            starts, ends = v[idx] * L + k0[idx], v[idx] * L + k1[idx]
-            o = np.argsort(starts, kind="stable")
-            mins = np.minimum.reduceat(flat, np.stack([starts[o], ends[o]], axis=1).ravel())[::2]
-            got = np.empty(len(idx))
-            got[o] = mins
-            best[idx] = np.minimum(best[idx], got)
+            best[idx] = np.minimum(best[idx], _range_min(G.ravel(), v[idx] * L + k0[idx], v[idx] * L + k1[idx]))
         if np.isfinite(floor):
-            Wb = np.concatenate([H - X.min(axis=1), [np.inf]])
-            o = np.argsort(k0[idx], kind="stable")
-            mins = np.minimum.reduceat(Wb, np.stack([k0[idx][o], k1[idx][o]], axis=1).ravel())[::2]
-            got = np.empty(len(idx))
-            got[o] = mins
-            wbest[idx] = np.minimum(wbest[idx], got)
+            wbest[idx] = np.minimum(wbest[idx], _range_min(H - X.min(axis=1), k0[idx], k1[idx]))
     xl = np.array([contacts[i].x_lower for i in owner.tolist()])
     np.minimum.at(own, owner, xl + best - 1e-12 * scale)
     if np.isfinite(floor):
@@ -557,6 +546,22 @@ def _bounds(builder: ContactBuilder, contacts: list[ContactData], lo: float, hi:
         np.minimum.at(width, owner, floor + wbest - 1e-12 * (scale + abs(floor)))
         width[np.isinf(width)] = -np.inf
     return own, width
+
+
+def _range_min(values: np.ndarray, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """``values[starts[i]:ends[i]].min()`` for every i (each range non-empty), in one reduceat: the
+    ranges in order of their starts, so that the gaps reduceat also reduces add up to one pass."""
+    o = np.argsort(starts, kind="stable")
+    mins = np.minimum.reduceat(np.concatenate([values, [np.inf]]), np.stack([starts[o], ends[o]], axis=1).ravel())
+    out = np.empty(len(starts))
+    out[o] = mins[::2]
+    return out
+
+
+def _extreme_breaks(breaks: np.ndarray) -> np.ndarray:
+    """The angles where the hull vertex furthest in x changes (``breaks``), and where the least one
+    does (the same + π): the breaks of the turned part's width."""
+    return np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)])
 
 
 def _bound_ends(builder: ContactBuilder, cd: ContactData) -> list[int]:
@@ -607,8 +612,7 @@ class _WidthCut:
 
     def __init__(self, hull: np.ndarray, breaks: np.ndarray, floor: float, lo: float, hi: float):
         self.floor, self.lo, self.hi = floor, lo, hi
-        both = np.concatenate([breaks, np.mod(breaks + math.pi, 2 * math.pi)])
-        self.t0, self.t1, self.mid, V = _pieces([(lo, hi)], both, hull, np.argmax)
+        self.t0, self.t1, self.mid, V = _pieces([(lo, hi)], _extreme_breaks(breaks), hull, np.argmax)
         W = hull[np.argmin(np.cos(self.mid)[:, None] * hull[None, :, 0] - np.sin(self.mid)[:, None] * hull[None, :, 1],
                            axis=1)]
         self.A, self.B = V[:, 0] - W[:, 0], V[:, 1] - W[:, 1]
@@ -897,6 +901,6 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
                 cd = builder.restricted(cd, xa, xb)
         faces, verts = _sweep_contact(builder, cd, lo, hi, tol, stats, stop, arcs)
         best.consider_faces(faces, allowed)
-        for theta, x, y, cs in verts:
-            best.offer(theta, x, y, cs, True)
+        for theta, vx, vy, cs in verts:
+            best.offer(theta, vx, vy, cs, True)
     return best.result()

@@ -59,6 +59,16 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _valid_forms(u0, v0, u1, v1) -> np.ndarray:
+    """The direction test's two cs forms, ``[[u0·v0, u0×v0, 0], [u1·v1, u1×v1, 0]]``, for arrays of
+    vectors broadcast against each other: ``(..., 2, 3)``."""
+    first, second = (_dot(u0, v0), _cross(u0, v0)), (_dot(u1, v1), _cross(u1, v1))
+    out = np.zeros(np.broadcast_shapes(first[0].shape, second[0].shape) + (2, 3))
+    out[..., 0, 0], out[..., 0, 1] = first
+    out[..., 1, 0], out[..., 1, 1] = second
+    return out
+
+
 def _cross(u, v):
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
@@ -221,12 +231,7 @@ class ContactBuilder:
         zero = _frozen(np.zeros(2))
         if len(Js):
             gp, gn = pp[P.prev[Js]] - pp[Js], pp[P.next[Js]] - pp[Js]
-            valid = np.zeros((len(Js), len(E), 2, 3))
-            valid[:, :, 0, 0] = gp[:, None, 0] * n[None, :, 0] + gp[:, None, 1] * n[None, :, 1]
-            valid[:, :, 0, 1] = gp[:, None, 0] * n[None, :, 1] - gp[:, None, 1] * n[None, :, 0]
-            valid[:, :, 1, 0] = gn[:, None, 0] * n[None, :, 0] + gn[:, None, 1] * n[None, :, 1]
-            valid[:, :, 1, 1] = gn[:, None, 0] * n[None, :, 1] - gn[:, None, 1] * n[None, :, 0]
-            valid = _frozen(valid)
+            valid = _frozen(_valid_forms(gp[:, None], n[None], gn[:, None], n[None]))
             r = self.reach_vertex[Js][:, None]
             lo_x, lo_y = np.minimum(A[:, 0], B[:, 0]), np.minimum(A[:, 1], B[:, 1])
             hi_x, hi_y = np.maximum(A[:, 0], B[:, 0]), np.maximum(A[:, 1], B[:, 1])
@@ -246,12 +251,7 @@ class ContactBuilder:
             pw = self.pw
             m = np.stack([pw[:, 1], -pw[:, 0]], axis=1)  # the part's exterior side of each edge
             gp, gn = ep[E.prev[Ss]] - ep[Ss], ep[E.next[Ss]] - ep[Ss]
-            valid = np.zeros((len(Ss), len(P), 2, 3))
-            valid[:, :, 0, 0] = m[None, :, 0] * gp[:, None, 0] + m[None, :, 1] * gp[:, None, 1]
-            valid[:, :, 0, 1] = m[None, :, 0] * gp[:, None, 1] - m[None, :, 1] * gp[:, None, 0]
-            valid[:, :, 1, 0] = m[None, :, 0] * gn[:, None, 0] + m[None, :, 1] * gn[:, None, 1]
-            valid[:, :, 1, 1] = m[None, :, 0] * gn[:, None, 1] - m[None, :, 1] * gn[:, None, 0]
-            valid = _frozen(valid)
+            valid = _frozen(_valid_forms(m[None], gp[:, None], m[None], gn[:, None]))
             neg_w = _frozen(-pw)
             r = self.reach_edge
             p_ring, p_local = P.ring.tolist(), P.local.tolist()
