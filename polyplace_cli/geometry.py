@@ -76,11 +76,18 @@ class Tolerance:
         return self.position * max(scale, self.position)
 
 
+def roll_rows(a: np.ndarray, k: int) -> np.ndarray:
+    """``np.roll(a, k, axis=0)`` for ``|k| <= len(a)``, in one concatenation (np.roll's own
+    bookkeeping cost more than the copy on a placed part's rings: 1.5 % of shirts' pass)."""
+    return np.concatenate((a[-k:], a[:-k])) if k else a.copy()
+
+
 def signed_area(ring: np.ndarray) -> float:
     """Shoelace area, positive for counter-clockwise rings."""
     x = ring[:, 0]
     y = ring[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    # the same products and sum as with np.roll, 3 us instead of 12 on a 12-gon
+    return 0.5 * float(np.dot(x, roll_rows(y, -1)) - np.dot(roll_rows(x, -1), y))
 
 
 def as_ring(points: Iterable[Sequence[float]]) -> np.ndarray:
@@ -206,6 +213,16 @@ class Shape:
         # it (a signed area per ring) only cost time, 5 % of shapes0's constructive pass, which
         # makes a shape per candidate and per placed part
         out = Shape._oriented_already(self.outer + d, tuple(h + d for h in self.holes))
+        known = self.__dict__
+        if "bounds" in known:
+            # bit for bit what the moved vertices give: adding d rounds monotonically, so the least
+            # coordinate moved is the least of the moved coordinates
+            b = known["bounds"]
+            out.__dict__["bounds"] = (b[0] + d[0].item(), b[1] + d[1].item(), b[2] + d[0].item(), b[3] + d[1].item())
+        if "area" in known:
+            # a translate's area is its original's (measured on the moved vertices it differs only
+            # by rounding): the nesting sums it over every placed part, a shoelace per placement
+            out.__dict__["area"] = known["area"]
         if "_moved_from" not in self.__dict__:
             # its vertices are exactly self's + d: caches of self's geometry serve it, moved
             object.__setattr__(out, "_moved_from", (self, d))

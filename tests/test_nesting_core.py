@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 import shapely
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from polyplace_cli.geometry import Shape
 from polyplace_cli.model import NestOptions, Part, Rotations, Sheet, SheetKind
@@ -470,3 +472,18 @@ def test_the_overlap_checks_box_shortcuts_give_the_rules_answer(seed):
                 assert ("leaves" in got) == (want == "leaves")
             outcomes.add(want)
     assert outcomes == {None, "leaves", "overlaps"}
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1e4, 1e4), st.floats(-1e4, 1e4)), min_size=3, max_size=9, unique=True),
+       st.floats(-1e5, 1e5), st.floats(-1e5, 1e5))
+def test_a_translate_knows_its_bounds_and_area_as_its_vertices_give_them(pts, dx, dy):
+    # Shape.translated passes its original's bounds on moved (bit for bit what the moved vertices
+    # give) and its area unmoved (the moved vertices' shoelace differs from it by rounding only)
+    s = Shape(np.array(pts))
+    s.bounds, s.area  # known before the move: passed on
+    t = s.translated(dx, dy)
+    fresh = Shape._oriented_already(t.outer.copy(), ())
+    assert t.bounds == fresh.bounds
+    assert t.area == s.area
+    assert abs(t.area - fresh.area) <= 1e-9 * (abs(s.area) + 1.0) * (1 + abs(dx) + abs(dy)) ** 2

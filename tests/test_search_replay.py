@@ -8,6 +8,8 @@ of separator moves, a wait for the kernels, a table build), deterministically.
 
 from __future__ import annotations
 
+import math
+
 import functools
 from dataclasses import replace
 
@@ -96,13 +98,17 @@ def test_the_kernels_becoming_ready_at_any_question_changes_no_layout(monkeypatc
 
     options = NestOptions(evaluations=600, rotations=Rotations.every(4))
     reference = signature(nest(STRIP, MIXED, options))
-    for switch in (1, 40, 300, 1000):
-        calls = {"n": 0}
+    calls = {"n": 0, "switch": math.inf}
 
-        def ready(seconds: float = 0.0) -> bool:
-            calls["n"] += 1
-            return calls["n"] > switch
+    def ready(seconds: float = 0.0) -> bool:
+        calls["n"] += 1
+        return calls["n"] > calls["switch"]
 
-        monkeypatch.setattr(compiled, "ready", ready)
+    monkeypatch.setattr(compiled, "ready", ready)
+    assert signature(nest(STRIP, MIXED, options)) == reference  # never ready: the references alone
+    asked = calls["n"]  # how often a run without the kernels asks
+    assert asked > 200
+    for switch in (1, 40, asked // 3, asked - 10):
+        calls.update(n=0, switch=switch)
         assert signature(nest(STRIP, MIXED, options)) == reference, switch
         assert calls["n"] > switch  # the switch came inside the run

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from polyplace_cli.geometry import Shape
+from polyplace_cli.geometry import Shape, roll_rows, signed_area
 from polyplace_cli.solver import compiled, contacts, obstacle_pairs
 from polyplace_cli.solver.contacts import obstacle_edges, part_edges
 from polyplace_cli.solver.types import ObstacleSet
@@ -87,14 +87,22 @@ def test_the_self_test_catches_a_kernel_that_disagrees(monkeypatch):
 @pytest.mark.parametrize("n", range(6))
 @pytest.mark.parametrize("k", [-2, -1, 1, 2])
 def test_roll_is_numpys_roll(n, k):
-    # the edges' next and previous vertices are made by contacts._roll, for np.roll's answer
+    # the edges' next and previous vertices (and signed_area's) are made by roll_rows, for np.roll's answer
     a = np.arange(2.0 * n).reshape(n, 2)
     if abs(k) <= n:
-        got = contacts._roll(a, k)
+        got = roll_rows(a, k)
         assert got.tobytes() == np.roll(a, k, axis=0).tobytes() and got.shape == a.shape
     ints = np.arange(n)
     if abs(k) <= n:
-        assert np.array_equal(contacts._roll(ints, k), np.roll(ints, k))
+        assert np.array_equal(roll_rows(ints, k), np.roll(ints, k))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_signed_area_is_the_np_roll_shoelace_bit_for_bit(seed):
+    ring = np.random.default_rng(seed).normal(size=(3 + 7 * seed, 2)) * 10.0 ** seed
+    x, y = ring[:, 0], ring[:, 1]
+    want = 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+    assert signed_area(ring) == want
 
 
 @pytest.mark.parametrize("seed", range(5))

@@ -408,3 +408,27 @@ def test_copies_placed_moved_get_the_same_answers_as_copies_made_anew():
         assert (a is None) == (b is None)
         if a is not None:
             assert abs(a[0] - b[0]) <= 1e-9 and abs(a[1] - b[1]) <= 1e-9
+
+
+def _state_arrays(inc):
+    return [tuple(getattr(s, f).tobytes() for f in ("p0", "p1", "lab", "lab0", "lab1", "bad0", "bad1"))
+            for s in inc._states.values()]
+
+
+def test_neighbours_asked_in_one_call_give_the_pieces_of_a_call_each(monkeypatch):
+    # _add_pieces asks the few parallelograms of all the new obstacle's neighbours in one call and
+    # puts the pairs in the order of a call per neighbour: every state's pieces and labels bit
+    # for bit those of the calls one by one (TREE_FROM = -1 turns the one call off)
+    from polyplace_cli.solver import incremental
+
+    tol = Tolerance(1e-9 * 60)
+    container = Shape.rectangle(0, 0, 30, 9)
+    # exact fits (rectangles, an L) end free intervals at parallelograms of several neighbours at once
+    types = [star(5, 0.6, 1.3), rect(0, 0, 2, 1), rect(0, 0, 1, 1), l_shape(2.0, 1.0)]
+    parts = [types[i % 4] for i in range(16)]  # each type's state extended by the parts placed since
+    together = greedy(parts, [0.0, 0.5 * math.pi], container, tol, True)
+    monkeypatch.setattr(incremental, "TREE_FROM", -1)
+    alone = greedy(parts, [0.0, 0.5 * math.pi], container, tol, True)
+    assert together[0] == alone[0]
+    assert together[2].stats["extended"] > 10
+    assert _state_arrays(together[2]) == _state_arrays(alone[2])

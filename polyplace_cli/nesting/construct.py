@@ -110,7 +110,7 @@ class Engine:
     # -- one item -----------------------------------------------------------
     def _place(self, sheet: SheetState, ptype: PartType, item: Item, cand: Candidate) -> SheetState:
         o = cand.orientation
-        shape = ptype.oriented(o).translated(cand.x, cand.y)
+        shape = cand.shape if cand.shape is not None else ptype.oriented(o).translated(cand.x, cand.y)
         grown = ptype.grown(o).translated(cand.x, cand.y) if ptype.spacing > 0 else shape
         rec = Placed(item, o, cand.x, cand.y, cand.far, cand.container, shape, grown)
         return sheet.plus(rec)
@@ -125,8 +125,10 @@ class Engine:
         if not sheet.placed:
             key = (sheet.kind.index, sheet.bound, ptype.index, _okey(orientations))
             if key not in self._empty:
-                self._empty[key] = self.placer.best(ptype, orientations, sheet.containers(), (), hard,
-                                                    sheet.max_far())
+                c = self.placer.best(ptype, orientations, sheet.containers(), (), hard, sheet.max_far())
+                # without its shape: each layout places a shape of its own (the solver's caches
+                # know placed parts by identity, and layouts are told apart by them)
+                self._empty[key] = None if c is None else replace(c, shape=None)
             return self._empty[key]
         return self.placer.best(ptype, orientations, sheet.containers(),
                                 sheet.shapes.tuple(), hard, sheet.max_far())

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -51,6 +51,9 @@ class Candidate:
     far: float  # the placed part's far edge, x + xmax
     low: float  # the placed part's lowest point, y + ymin
     container: int  # which piece of the shrunk sheet
+    # the part as placed, once the overlap check made it (the placing reuses it, and its shapely
+    # polygon, instead of making both again)
+    shape: Shape | None = field(default=None, compare=False, repr=False)
 
     def key(self) -> tuple[float, float]:
         return (self.far, self.low)
@@ -201,7 +204,7 @@ class Placer:
             shape = ptype.oriented(cand.orientation).translated(cand.x, cand.y)
             problem = self.problem(shape, containers[cand.container], placed)
             if problem is None:
-                return cand
+                return replace(cand, shape=shape)
             if self.strict:
                 raise InternalError(problem)
             self.rejected += 1

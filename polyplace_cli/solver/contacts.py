@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..geometry import Shape, rotation_matrix
+from ..geometry import Shape, roll_rows, rotation_matrix
 from . import compiled
 from .types import ObstacleSet
 
@@ -38,16 +38,10 @@ COST_FIXED = 4.5e-5
 COST_PER_PAIR = 4e-8
 
 
-def _roll(a: np.ndarray, k: int) -> np.ndarray:
-    """``np.roll(a, k, axis=0)`` for ``|k| <= len(a)``, in one concatenation (np.roll's own
-    bookkeeping cost more than the copy on a placed part's rings: 1.5 % of shirts' pass)."""
-    return np.concatenate((a[-k:], a[:-k])) if k else a.copy()
-
-
 def _dedupe(ring: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     """Drop repeated consecutive vertices (zero-length edges); also the kept vertices' indices."""
     orig = np.arange(len(ring))
-    keep = np.hypot(*(_roll(ring, -1) - ring).T) > _REPEATED * eps
+    keep = np.hypot(*(roll_rows(ring, -1) - ring).T) > _REPEATED * eps
     return ring[keep], orig[keep]
 
 
@@ -92,8 +86,8 @@ def part_edges(part: Shape, angle: float, eps: float) -> PartEdges:
             continue
         pts = ring @ R.T
         starts.append(pts)
-        ends.append(_roll(pts, -1))
-        prevs.append(_roll(pts, 1))
+        ends.append(roll_rows(pts, -1))
+        prevs.append(roll_rows(pts, 1))
         rings.append(np.full(len(pts), r))
         idx.append(keep_idx)
     if not starts:
@@ -112,9 +106,9 @@ def _ring_edges(ring: np.ndarray, eps: float, reverse: bool):
     if len(ring) < 3:
         return None
     if not reverse:
-        return ring, _roll(ring, -1), _roll(ring, 1), orig, orig, _roll(orig, -1)
+        return ring, roll_rows(ring, -1), roll_rows(ring, 1), orig, orig, roll_rows(orig, -1)
     # reversed traversal: edge i (v_i -> v_{i+1}) is walked v_{i+1} -> v_i
-    return _roll(ring, -1), ring, _roll(ring, -2), orig, _roll(orig, -1), orig
+    return roll_rows(ring, -1), ring, roll_rows(ring, -2), orig, roll_rows(orig, -1), orig
 
 
 #: per placed shape (by identity, while it lives): its oriented ring edges

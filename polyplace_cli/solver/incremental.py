@@ -35,8 +35,8 @@ from .contacts import ContactSegments, ObstacleEdges, PartEdges, _ring_edges, pa
 from .feasibility import AllowedRegion
 from .fixed import WINDOW_SLACK
 from .intervals import Parallelograms, box_pairs, free_intervals, next_in_ring, parallelograms
-from .obstacle_pairs import (LARGE_PAIRS, DenseObstacle, concat_parallelograms, contacts_in_blocks, make_obstacle,
-                             make_obstacles)
+from .obstacle_pairs import (LARGE_PAIRS, TREE_FROM, DenseObstacle, concat_parallelograms, contacts_in_blocks,
+                             make_obstacle, make_obstacles)
 from .types import Contact, ContactKind, FreeVertex, ObstacleSet
 
 __all__ = ["IncrementalSolver"]
@@ -381,6 +381,15 @@ class IncrementalSolver:
             Q = concat_parallelograms([o.para for o in dense])
             ci, pi = box_pairs(lo, hi, Q)
             Qs, cis, pis, off = [Q], [ci], [pi], Q.count
+        elif per_obstacle and len(dense) == len(nearby) > 1 and all(o.para.count <= TREE_FROM for o in dense):
+            # the few parallelograms of each neighbour, asked in one call for all of them (a call
+            # each was 7 calls a placement on shapes0). The pairs come by contact, not by obstacle,
+            # but each contact's pairs in the same order (by parallelogram): free_intervals sorts
+            # them by contact stably, so the pieces and the labels of their ends are the same
+            Q = concat_parallelograms([o.para for o in dense])
+            ci, pi = box_pairs(lo, hi, Q)
+            Qs, cis, pis, off = [Q], [ci], [pi], Q.count
+            nearby = []
         for o in nearby:
             if per_obstacle or not isinstance(o, DenseObstacle):
                 ci, pi, Q = o.candidates(lo, hi)
