@@ -221,7 +221,7 @@ def _distances(pieces, x, y):
     d = np.full(len(x), np.inf)
     unsure = np.zeros(len(x), dtype=bool)
     compiled.kernels().distances(compiled.floats(x), compiled.floats(y), fp.box, fp.seg, fp.estart, fp.eend, d,
-                                 unsure)
+                                 unsure, np.zeros(len(x)))
     want = np.min([shapely.distance(shapely.points(x, y), g) for g in pieces], axis=0)
     return d, unsure, want
 
@@ -278,3 +278,30 @@ def test_pieces_of_thousands_of_edges_have_their_distances_from_shapely(monkeypa
     assert np.array_equal(got, region._distances_shapely(x, y))
     monkeypatch.setattr(feasibility, "_DISTANCE_EDGES", 10_000)
     assert np.array_equal(region.distances(x, y), got) and calls
+
+
+@settings(max_examples=40, deadline=None)
+@given(star_polygons(), st.integers(0, 2**31 - 1), st.booleans())
+def test_capped_and_stopped_distances_keep_every_comparison_with_their_bounds(star, seed, kernels):
+    # the disc cuts ask distances with a cap (pieces past it not walked) and a stop (a point done
+    # once one under it is found): the answer is min(distance, cap) wherever the distance is at
+    # least the stop, and under the stop (at least the distance) wherever it is below; by the
+    # kernel and by shapely alike
+    rng = np.random.default_rng(seed)
+    sheet = Shape.rectangle(0, 0, 12, 9)
+    placed = (star.translated(4, 4), rect(8, 1, 10, 7), frame(3, 1).translated(1, 5))
+    region = AllowedRegion(ObstacleSet(sheet, placed, True), Tolerance(1e-9))
+    x, y = rng.uniform(-1, 13, (2, 600))
+    exact = region._distances_shapely(x, y)
+    cap = rng.uniform(0, 3, len(x))
+    stop = cap - rng.uniform(0, 2, len(x))
+    if kernels:
+        got = region.distances(x, y, cap=cap, stop=stop)
+    else:
+        with pytest.MonkeyPatch.context() as m:
+            m.setattr(compiled, "ready", lambda seconds=0.0: False)
+            got = region.distances(x, y, cap=cap, stop=stop)
+    below = exact < stop
+    assert np.array_equal(got[~below], np.minimum(exact, cap)[~below])
+    assert (got[below] < stop[below]).all() and (got[below] >= exact[below]).all()
+    assert np.array_equal(region.distances(x, y), exact)  # no bounds: the distances

@@ -189,19 +189,24 @@ def _to_segment(px, py, ax, ay, bx, by):
 
 
 @numba.njit(cache=True, nogil=True)
-def distances(px, py, box, seg, estart, eend, out, unsure):
+def distances(px, py, box, seg, estart, eend, out, unsure, stop):
     """``out[k]`` lowered to the distance from point k to the nearest piece (0 inside one), as
     GEOS measures it: 0 in a piece's material (even-odd over its rings), else the least distance
     to its edges. ``unsure[k]`` True where the even-odd rule is too near a piece's edge to tell (the
-    point within rounding of it; the caller asks shapely). Returns how many are unsure."""
+    point within rounding of it; the caller asks shapely). Returns how many are unsure.
+
+    Pieces are walked until the distance found is below ``stop[k]`` (0: to the end): then it is
+    some value under ``stop[k]``, not the least. ``out[k]`` on entry caps the answer (inf: none):
+    pieces farther than it are not walked."""
     n = len(box)
     count = 0
     for k in range(len(px)):
         x, y = px[k], py[k]
         best = out[k]
+        enough = stop[k]
         undecided = False
         for p in range(n):
-            if best == 0.0:
+            if best == 0.0 or best < enough:
                 break
             gx = max(box[p, 0] - x, x - box[p, 2], 0.0)
             gy = max(box[p, 1] - y, y - box[p, 3], 0.0)
@@ -217,18 +222,22 @@ def distances(px, py, box, seg, estart, eend, out, unsure):
                 d = _to_segment(x, y, ax, ay, bx, by)
                 if d < best:
                     best = d
+                    if best < enough:
+                        break  # below the stop: inside or not, the answer is under it
                 if inbox:
                     c = _crosses(x, y, ax, ay, bx, by)
                     if c == UNSURE:
                         near = True
                     elif c == YES:
                         inside = not inside
+            if best < enough:
+                break
             if inbox and not near and inside:
                 best = 0.0
             elif near:
                 undecided = True
         out[k] = best
-        if undecided and best > 0.0:
+        if undecided and best > 0.0 and not best < enough:
             unsure[k] = True
             count += 1
     return count

@@ -124,30 +124,37 @@ class AllowedRegion:
     def pieces(self) -> list:
         return [e for level, *_ in self._levels for e, _ in level]
 
-    def distances(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    def distances(self, x: np.ndarray, y: np.ndarray, cap=None, stop=None) -> np.ndarray:
         """Per point ``(x[i], y[i])``: its distance to the nearest eroded piece (0 inside one).
 
         GEOS's distances (shapely's nearest-neighbour query) or, once the kernels are ready, the
         same doubles from a loop over the pieces' edges (meets.py): GEOS's formula operation for
         operation, a point too near an edge for the even-odd rule to tell left to shapely. 5 µs a
         point through the tree, a tenth of it compiled: on a hide of baldacci1 the disc cuts of a
-        rotating question asked 650,000 points (3.5 s of its 15 s)."""
+        rotating question asked 650,000 points (3.5 s of its 15 s).
+
+        For callers that only compare the distances with bounds (the disc cuts): ``cap`` (per
+        point, or one value) gives ``min(distance, cap)``, the pieces farther than it not walked;
+        ``stop`` lets a point's answer be any value under ``stop`` once one is found."""
         x = compiled.floats(np.ravel(x))
         y = compiled.floats(np.ravel(y))
+        cap = np.full(len(x), np.inf) if cap is None else np.broadcast_to(np.asarray(cap, dtype=float), x.shape)
         # the kernel walks every edge of each piece near a point (the sheet's frame is near them
         # all), shapely's tree only a few: pieces of thousands of edges are left to shapely
         if compiled.ready(2e-5 + 5e-6 * len(x)) and all(f().max_edges <= _DISTANCE_EDGES for *_, f in self._levels):
-            d = np.full(len(x), np.inf)
+            d = compiled.floats(np.array(cap, dtype=float))
+            low = np.zeros(len(x)) if stop is None else compiled.floats(
+                np.broadcast_to(np.asarray(stop, dtype=float), x.shape))
             unsure = np.zeros(len(x), dtype=bool)
             asked = 0
             for _, _, _, flat_of in self._levels:
                 fp = flat_of()
-                asked += compiled.kernels().distances(x, y, fp.box, fp.seg, fp.estart, fp.eend, d, unsure)
+                asked += compiled.kernels().distances(x, y, fp.box, fp.seg, fp.estart, fp.eend, d, unsure, low)
             if asked:  # within rounding of an edge, inside or not is shapely's to say
-                rows = np.flatnonzero(unsure & (d > 0))
-                d[rows] = self._distances_shapely(x[rows], y[rows])
+                rows = np.flatnonzero(unsure & (d > 0) & ~(d < low))
+                d[rows] = np.minimum(self._distances_shapely(x[rows], y[rows]), cap[rows])
             return d
-        return self._distances_shapely(x, y)
+        return np.minimum(self._distances_shapely(x, y), cap)
 
     def _distances_shapely(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
         pts = shapely.points(x, y)

@@ -338,7 +338,7 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
         ex, ey = cd.e[0] + c * cd.f[0] - s * cd.f[1], cd.e[1] + s * cd.f[0] + c * cd.f[1]
         wx = cd.U0[0] + c * A1[:, :1] - s * A1[:, 1:] + x[None, :] * ex
         wy = cd.U0[1] + s * A1[:, :1] + c * A1[:, 1:] + x[None, :] * ey
-        return allowed.distances(wx.ravel(), wy.ravel()).reshape(wx.shape)
+        return wx, wy
 
     if objective is not None:
         AH = cd.U1[None, :] + objective[0]  # the hull's vertices about the contact's point
@@ -359,8 +359,8 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
         t, x = gt.ravel(), gx.ravel()
         sure_t, sure_h = [], []
         for _ in range(DISC_DEPTH):
-            g = where(t, x)
             reach = L_t * ht + L_x * hx + slack
+            g = _disc_gaps(allowed, *where(t, x), R, reach)
             live = (g + reach >= R).all(axis=0)
             sure = live & (g - reach >= R).all(axis=0)
             if objective is not None:
@@ -398,6 +398,21 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
     if extent:
         return out, (max(xlo, 0.0), min(xhi, 1.0))
     return out
+
+
+def _disc_gaps(allowed: AllowedRegion, wx: np.ndarray, wy: np.ndarray, R, reach) -> np.ndarray:
+    """The distances ``g`` of the disc centres ``(wx, wy)`` (discs by rows) to the eroded pieces, as
+    far as the cells' tests ``g + reach >= R`` and ``g - reach >= R`` need them: each test gives
+    what the exact distances give. A distance at least ``R + reach`` (a margin past rounding) is
+    capped there, and once one below ``R - reach`` (less the margin) is found the others are not
+    measured: the pieces past the cap, and the rest of a point's once it is under the stop, are
+    not walked (most of the cells of a crowded sheet die, a disc deep in a placed part)."""
+    R, reach = np.broadcast_arrays(np.asarray(R, dtype=float), np.asarray(reach, dtype=float))
+    R, reach = np.broadcast_to(R, wx.shape), np.broadcast_to(reach, wx.shape)
+    margin = 1e-9 * (np.abs(R) + np.abs(reach))
+    got = allowed.distances(wx.ravel(), wy.ravel(), cap=(R + reach + margin).ravel(),
+                            stop=(R - reach - margin).ravel())
+    return got.reshape(wx.shape)
 
 
 def _first_grid(span, L_t, L_x, R):
@@ -458,8 +473,8 @@ def clear_nowhere(allowed: AllowedRegion, cds, arcs_list, discs: list[tuple[np.n
     ex, ey = e[o, 0] + c * f[o, 0] - s * f[o, 1], e[o, 1] + s * f[o, 0] + c * f[o, 1]
     wx = U0[o, 0] + c * A1[o, :, 0].T - s * A1[o, :, 1].T + x * ex  # (k, cells)
     wy = U0[o, 1] + s * A1[o, :, 0].T + c * A1[o, :, 1].T + x * ey
-    g = allowed.distances(wx.ravel(), wy.ravel()).reshape(wx.shape)
     reach = L_t[o].T * ht[arc] + L_x[o] * hx[arc] + 1e-9 * scale[o]
+    g = _disc_gaps(allowed, wx, wy, R[:, None], reach)
     live = (g + reach >= R[:, None]).all(axis=0)
     return np.bincount(o, weights=live, minlength=n) == 0
 

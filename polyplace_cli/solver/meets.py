@@ -60,7 +60,7 @@ def self_test() -> bool:
     x, y = np.array([0.5, 1.3, 5.0, 4.0, -0.3]), np.array([0.5, 1.2, 4.0, 1.0, 1.7])
     fp = FlatPieces([holed])
     d, unsure = np.full(len(x), np.inf), np.zeros(len(x), dtype=bool)
-    compiled.kernels().distances(x, y, fp.box, fp.seg, fp.estart, fp.eend, d, unsure)
+    compiled.kernels().distances(x, y, fp.box, fp.seg, fp.estart, fp.eend, d, unsure, np.zeros(len(x)))
     return not unsure.any() and compiled.same_bits((d, shapely.distance(shapely.points(x, y), holed)))
 
 
