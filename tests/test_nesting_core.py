@@ -179,6 +179,38 @@ def test_any_rotation_places_a_part_that_fits_only_on_a_slant():
     assert_no_overlap(lay)
 
 
+def test_a_symmetric_part_is_asked_over_its_period_and_placed_as_over_the_whole_turn(monkeypatch):
+    # at any angle a part with a symmetry of order k is asked over a k-th of the turn; its
+    # placements occupy what the whole turn's answers occupy (the star here, a rectangle by pi)
+    from polyplace_cli.solver import rotation
+
+    star5 = part(_star_shape(5, 1.6, 4.0, cx=11.0, cy=2.0), "star", 3)
+    plate = part(Shape.rectangle(0, 0, 9, 4), "plate", 2)
+    sheet = [Sheet(source=None, kind=SheetKind.RECTANGLE, shape=square(30), name="30x30")]
+    asked = []
+    real = rotation.bottom_left_rotating
+
+    def recorded(shape, obstacles, tol, angle_range=rotation.FULL_TURN, **kw):
+        asked.append(round(angle_range[1] - angle_range[0], 12))
+        return real(shape, obstacles, tol, angle_range, **kw)
+
+    monkeypatch.setattr(rotation, "bottom_left_rotating", recorded)
+    opts = NestOptions(rotations=Rotations.any(), evaluations=0)
+    period = nest(sheet, [plate, star5], opts)
+    assert set(asked) == {round(2 * math.pi / 5, 12), round(math.pi, 12)}
+    assert all(0 <= p.angle_deg <= 72 + 1e-9 for p in period.placements if p.part.name == "star")
+    from polyplace_cli.nesting import placer
+
+    monkeypatch.setattr(placer, "rotational_symmetry", lambda shape, eps: 1)
+    asked.clear()
+    whole = nest(sheet, [plate, star5], opts)
+    assert set(asked) == {round(2 * math.pi, 12)}
+    assert [p.part.name for p in period.placements] == [p.part.name for p in whole.placements]
+    for a, b in zip(period.placements, whole.placements):
+        assert a.placed_shape().bounds == pytest.approx(b.placed_shape().bounds, abs=1e-6)
+    assert_no_overlap(period)
+
+
 def test_parts_placed_as_drawn_far_from_the_origin():
     far = part(Shape.rectangle(1000, 2000, 1040, 2030), "far", quantity=2)
     lay = nest([Sheet.parse_spec("80x30")], [far], NestOptions(sheets=1))
@@ -361,6 +393,45 @@ def test_a_shape_turned_by_its_symmetry_is_its_own_translate():
     assert translate_of(plate, _turned(plate, 180), eps)
     lopsided = Shape(rect.outer, (Shape.rectangle(0.5, 0.5, 1.5, 1.5).outer[::-1],))
     assert not translate_of(lopsided, _turned(lopsided, 180), eps)
+
+
+def _regular(n: int, r: float = 1.0, phase: float = 0.0, cx: float = 0.0, cy: float = 0.0) -> np.ndarray:
+    t = phase + 2 * np.pi * np.arange(n) / n
+    return np.column_stack([cx + r * np.cos(t), cy + r * np.sin(t)])
+
+
+def _star_shape(points: int, inner: float, outer: float, cx: float = 0.0, cy: float = 0.0) -> Shape:
+    t = np.pi * np.arange(2 * points) / points
+    r = np.where(np.arange(2 * points) % 2 == 0, outer, inner)
+    return Shape(np.column_stack([cx + r * np.cos(t), cy + r * np.sin(t)]))
+
+
+def test_the_order_of_a_parts_rotational_symmetry():
+    # the largest k with the part turned by 2 pi / k a translate of itself, about any centre (the
+    # part's origin is not its centre here), holes moved onto each other; 1 where nothing holds
+    from polyplace_cli.nesting.congruent import rotational_symmetry
+
+    eps = 1e-9
+    assert rotational_symmetry(_star_shape(5, 0.4, 1.0, cx=7.0, cy=-3.0), eps) == 5
+    assert rotational_symmetry(Shape(_regular(12, 2.0, 0.3, 5.0, 5.0)), eps) == 12
+    assert rotational_symmetry(Shape.rectangle(1, 1, 7, 3), eps) == 2
+    assert rotational_symmetry(Shape.rectangle(1, 1, 4, 4), eps) == 4
+    assert rotational_symmetry(_l_part(0, 0, "L").shape, eps) == 1
+    # a flange: a 12-gon with six 12-gon bolt holes on a circle (order 6), one hole moved (order 1), a
+    # hole at the centre that is a triangle (order gcd(12, 6, 3) = 3)
+    bolts = [_regular(12, 0.1, 0.0, 1.5 * math.cos(a), 1.5 * math.sin(a))[::-1] for a in np.arange(6) * np.pi / 3]
+    flange = Shape(_regular(12, 2.0), tuple(bolts))
+    assert rotational_symmetry(flange, eps) == 6
+    moved = Shape(_regular(12, 2.0), tuple(bolts[:5]) + (bolts[5] + 1e-3,))
+    assert rotational_symmetry(moved, eps) == 1
+    tri = Shape(_regular(12, 2.0), tuple(bolts) + (_regular(3, 0.3)[::-1],))
+    assert rotational_symmetry(tri, eps) == 3
+    # a regular polygon drawn a hair out of shape: within eps it is symmetric, past it not
+    ring = _regular(10, 1.0)
+    assert rotational_symmetry(Shape(ring + np.r_[[[0.3 * eps, 0.0]], np.zeros((9, 2))]), eps) == 10
+    assert rotational_symmetry(Shape(ring + np.r_[[[1e-6, 0.0]], np.zeros((9, 2))]), eps) == 1
+    # mirrored, the same order
+    assert rotational_symmetry(_star_shape(5, 0.4, 1.0).transformed(((-1, 0, 0), (0, 1, 0))), eps) == 5
 
 
 def test_mapped_shapes_are_the_transformed_ones():

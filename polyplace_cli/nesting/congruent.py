@@ -7,15 +7,23 @@ would start from nothing on every sheet. A shape equal to an earlier one up
 to a translation ``d`` (vertex for vertex, rings in the same order, within a
 thousandth of the position tolerance) is asked as that earlier shape: at
 angle ``a`` its reference point is the earlier one's less ``R(a) d``.
+
+A shape turned by a symmetry of its own is one of its translates too: a
+part with a symmetry of order k (a star of 5 points, a square, a bolt
+circle's flange) occupies the same regions turned by θ and by θ + 2π/k, so
+its questions at any angle need only one k-th of the turn
+(:func:`rotational_symmetry`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
 from ..geometry import Shape, rotation_matrix
 
-__all__ = ["Congruence", "translate_of", "distinct_orientations"]
+__all__ = ["Congruence", "translate_of", "distinct_orientations", "rotational_symmetry"]
 
 
 class Congruence:
@@ -180,3 +188,22 @@ def distinct_orientations(oriented, orientations: list, eps: float) -> list:
                    for k in kept):
             kept.append(n)
     return [orientations[k] for k in kept]
+
+
+def rotational_symmetry(shape: Shape, eps: float) -> int:
+    """The order of ``shape``'s rotational symmetry: the largest ``k`` for which the shape turned by
+    ``2π/k`` is a translate of itself (:func:`translate_of`, within ``eps``), 1 if there is none.
+
+    The turn is about the shape's own origin, which leaves its symmetry centre elsewhere: the turned
+    shape is the same region moved, which is what the placements need (a part's placements turned by
+    θ + 2π/k are its placements turned by θ, moved). The turn maps the outline's corners onto each
+    other with none fixed (the centre is no corner of a simple outline), so ``k`` divides their
+    number, and the orders that hold are the divisors of the largest: tried from the largest down.
+    A symmetry holds within ``eps``: the best placement over a k-th of the turn is the best over the
+    whole turn to that much (and, computed for the part as it is, feasible whatever).
+    """
+    n = len(_outline(shape, eps)[0])
+    for k in sorted((k for k in range(2, n + 1) if n % k == 0), reverse=True):
+        if translate_of(shape, shape.placed(2 * math.pi / k), eps):
+            return k
+    return 1

@@ -31,7 +31,7 @@ from ..geometry import Shape, Tolerance
 from ..solver.feasibility import depths
 from ..solver.types import FreeVertex, ObstacleSet
 from .budget import Budget
-from .congruent import Congruence, distinct_orientations
+from .congruent import Congruence, distinct_orientations, rotational_symmetry
 from .items import Orientation, PartType
 
 __all__ = ["Candidate", "Placer", "strict_enabled"]
@@ -88,6 +88,7 @@ class Placer:
         self._boxes: dict = {}  # sheet piece -> _Boxes of its placed parts
         self._box_like: dict = {}  # sheet piece -> whether it is exactly its bounding box
         self._distinct: dict = {}  # (shape, orientations) -> those not a translate of an earlier one
+        self._symmetry: dict = {}  # shape -> the order of its rotational symmetry
         self._rotation_mod = None
 
     # -- the solver, in one place ------------------------------------------
@@ -126,9 +127,11 @@ class Placer:
                 return True
             return False
 
+        # a part with a symmetry of order k is asked over a k-th of the turn: the rest repeats it
+        # (the samples' star: 4.2 -> 0.9 s a question, the same placement)
+        turn = 2.0 * math.pi / self.symmetry(shape)
         try:
-            return self._rotation_mod.bottom_left_rotating(shape, obstacles, self.tol, (0.0, 2.0 * math.pi),
-                                                           stop=stop)
+            return self._rotation_mod.bottom_left_rotating(shape, obstacles, self.tol, (0.0, turn), stop=stop)
         except Interrupted:
             raise Exhausted() from None
 
@@ -142,6 +145,13 @@ class Placer:
         if got is None:
             got = distinct_orientations(ptype.oriented, list(orientations), 1e-3 * self.tol.position)
             self._distinct[key] = got
+        return got
+
+    def symmetry(self, shape: Shape) -> int:
+        """The order of ``shape``'s rotational symmetry (congruent.rotational_symmetry), once per shape."""
+        got = self._symmetry.get(shape)
+        if got is None:
+            got = self._symmetry[shape] = rotational_symmetry(shape, 1e-3 * self.tol.position)
         return got
 
     def obstacles(self, container: Shape, placed: tuple[Shape, ...]) -> ObstacleSet:
