@@ -179,6 +179,37 @@ def test_any_rotation_places_a_part_that_fits_only_on_a_slant():
     assert_no_overlap(lay)
 
 
+def _pinwheel() -> Shape:
+    """Four blades turned by 90 degrees each: a symmetry of order 4, no axis of symmetry."""
+    blade = np.array([[0.0, 0.0], [3.0, 0.0], [3.0, 1.0], [1.0, 1.0]])
+    pts = []
+    for k in range(4):
+        c, s = math.cos(k * math.pi / 2), math.sin(k * math.pi / 2)
+        pts.extend((blade[1:] @ np.array([[c, s], [-s, c]])).tolist())
+    return Shape(np.array(pts) + (5.0, 5.0))
+
+
+def test_a_part_with_an_axis_of_symmetry_is_its_mirror_image_turned():
+    from polyplace_cli.nesting.congruent import mirror_is_turned, rotational_symmetry
+
+    eps = 1e-9
+    assert mirror_is_turned(Shape.rectangle(1, 1, 7, 3), eps)
+    assert mirror_is_turned(_star_shape(5, 0.4, 1.0, cx=3.0), eps)
+    equal_arms = Shape(np.array([(0, 0), (4, 0), (4, 2), (2, 2), (2, 4), (0, 4)], dtype=float))
+    assert mirror_is_turned(equal_arms, eps)  # its axis is the diagonal
+    assert not mirror_is_turned(_l_part(0, 0, "L").shape, eps)  # arms of 10 and 9
+    assert mirror_is_turned(Shape(np.array([[0.0, 0.0], [4.0, 0.0], [2.0, 3.0]])), eps)  # isosceles
+    assert not mirror_is_turned(Shape(np.array([[0.0, 0.0], [4.0, 0.0], [0.0, 3.0]])), eps)  # 3-4-5
+    wheel = _pinwheel()
+    assert rotational_symmetry(wheel, eps) == 4 and not mirror_is_turned(wheel, eps)
+    # holes count: a plate with an axis, and one whose only hole breaks it
+    plate = Shape.rectangle(0, 0, 6, 2)
+    holed = Shape(plate.outer, (Shape.rectangle(0.5, 0.5, 1.5, 1.5).outer[::-1],))
+    assert mirror_is_turned(holed, eps)  # its axis y = 1 runs through the hole
+    skew = Shape(plate.outer, (np.array([[0.5, 0.5], [1.5, 1.2], [1.5, 0.5]]),))
+    assert not mirror_is_turned(skew, eps)
+
+
 def test_a_symmetric_part_is_asked_over_its_period_and_placed_as_over_the_whole_turn(monkeypatch):
     # at any angle a part with a symmetry of order k is asked over a k-th of the turn; its
     # placements occupy what the whole turn's answers occupy (the star here, a rectangle by pi)
@@ -209,6 +240,39 @@ def test_a_symmetric_part_is_asked_over_its_period_and_placed_as_over_the_whole_
     for a, b in zip(period.placements, whole.placements):
         assert a.placed_shape().bounds == pytest.approx(b.placed_shape().bounds, abs=1e-6)
     assert_no_overlap(period)
+
+
+def test_a_part_with_an_axis_is_not_asked_mirrored_and_placed_as_if_it_were(monkeypatch):
+    # --mirror at any angle: the isosceles triangle is its own mirror image turned, so only its
+    # unmirrored question is asked; the 3-4-5 triangle is asked both ways. The layout occupies what
+    # asking both ways for both gives
+    from polyplace_cli.nesting import placer
+    from polyplace_cli.solver import rotation
+
+    iso = part(Shape(np.array([[0.0, 0.0], [8.0, 0.0], [4.0, 6.0]])), "iso", 3)
+    rt = part(Shape(np.array([[0.0, 0.0], [8.0, 0.0], [0.0, 6.0]])), "rt", 3)
+    sheet = [Sheet(source=None, kind=SheetKind.RECTANGLE, shape=square(30), name="30x30")]
+    asked = []
+    real = rotation.bottom_left_rotating
+
+    def recorded(shape, obstacles, tol, angle_range=rotation.FULL_TURN, **kw):
+        asked.append(shape)
+        return real(shape, obstacles, tol, angle_range, **kw)
+
+    monkeypatch.setattr(rotation, "bottom_left_rotating", recorded)
+    opts = NestOptions(rotations=Rotations.any(), mirror=True, evaluations=0)
+    fewer = nest(sheet, [iso, rt], opts)
+    n_fewer = len(asked)
+    monkeypatch.setattr(placer, "mirror_is_turned", lambda shape, eps: False)
+    asked.clear()
+    every = nest(sheet, [iso, rt], opts)
+    assert len(every.placements) == len(fewer.placements) == 6
+    assert n_fewer == len(asked) - 3  # one question fewer for each isosceles triangle placed
+    assert [p.part.name for p in fewer.placements] == [p.part.name for p in every.placements]
+    for a, b in zip(fewer.placements, every.placements):
+        assert a.placed_shape().bounds == pytest.approx(b.placed_shape().bounds, abs=1e-6)
+    assert not any(p.mirrored for p in fewer.placements if p.part.name == "iso")
+    assert_no_overlap(fewer)
 
 
 def test_parts_placed_as_drawn_far_from_the_origin():

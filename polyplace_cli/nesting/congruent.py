@@ -12,7 +12,9 @@ A shape turned by a symmetry of its own is one of its translates too: a
 part with a symmetry of order k (a star of 5 points, a square, a bolt
 circle's flange) occupies the same regions turned by θ and by θ + 2π/k, so
 its questions at any angle need only one k-th of the turn
-(:func:`rotational_symmetry`).
+(:func:`rotational_symmetry`); and a part whose mirror image is itself turned
+(a part with an axis of symmetry) has no mirrored placements of its own
+(:func:`mirror_is_turned`).
 """
 
 from __future__ import annotations
@@ -23,7 +25,7 @@ import numpy as np
 
 from ..geometry import Shape, rotation_matrix
 
-__all__ = ["Congruence", "translate_of", "distinct_orientations", "rotational_symmetry"]
+__all__ = ["Congruence", "translate_of", "distinct_orientations", "rotational_symmetry", "mirror_is_turned"]
 
 
 class Congruence:
@@ -207,3 +209,26 @@ def rotational_symmetry(shape: Shape, eps: float) -> int:
         if translate_of(shape, shape.placed(2 * math.pi / k), eps):
             return k
     return 1
+
+
+def mirror_is_turned(shape: Shape, eps: float) -> bool:
+    """Is ``shape``'s mirror image (x -> -x) the shape turned by some angle and moved, within ``eps``?
+
+    True for a part with an axis of symmetry (a rectangle, a star, a flange): its mirrored
+    placements at any angle are its placements, and a mirrored question at any angle only repeats
+    the other. The turn, if there is one, takes the mirror image's longest outline edge onto an
+    outline edge of the same length: each such edge gives one angle to try.
+    """
+    mirrored = shape.transformed(((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)))
+    cs, cm = _outline(shape, eps)[0], _outline(mirrored, eps)[0]
+    if len(cs) != len(cm) or len(cs) < 3:
+        return False
+    es, em = np.roll(cs, -1, axis=0) - cs, np.roll(cm, -1, axis=0) - cm
+    ls, lm = np.hypot(es[:, 0], es[:, 1]), np.hypot(em[:, 0], em[:, 1])
+    j = int(np.argmax(lm))
+    b = math.atan2(float(em[j, 1]), float(em[j, 0]))
+    for i in np.flatnonzero(np.abs(ls - lm[j]) <= 4 * eps):
+        phi = b - math.atan2(float(es[i, 1]), float(es[i, 0]))
+        if translate_of(shape, mirrored.placed(-phi), eps):
+            return True
+    return False

@@ -31,7 +31,7 @@ from ..geometry import Shape, Tolerance
 from ..solver.feasibility import depths
 from ..solver.types import FreeVertex, ObstacleSet
 from .budget import Budget
-from .congruent import Congruence, distinct_orientations, rotational_symmetry
+from .congruent import Congruence, distinct_orientations, mirror_is_turned, rotational_symmetry
 from .items import Orientation, PartType
 
 __all__ = ["Candidate", "Placer", "strict_enabled"]
@@ -89,6 +89,7 @@ class Placer:
         self._box_like: dict = {}  # sheet piece -> whether it is exactly its bounding box
         self._distinct: dict = {}  # (shape, orientations) -> those not a translate of an earlier one
         self._symmetry: dict = {}  # shape -> the order of its rotational symmetry
+        self._mirror_turned: dict = {}  # shape -> whether its mirror image is itself turned
         self._rotation_mod = None
 
     # -- the solver, in one place ------------------------------------------
@@ -154,6 +155,13 @@ class Placer:
             got = self._symmetry[shape] = rotational_symmetry(shape, 1e-3 * self.tol.position)
         return got
 
+    def mirror_repeats(self, shape: Shape) -> bool:
+        """Is ``shape``'s mirror image ``shape`` turned (congruent.mirror_is_turned), once per shape?"""
+        got = self._mirror_turned.get(shape)
+        if got is None:
+            got = self._mirror_turned[shape] = mirror_is_turned(shape, 1e-3 * self.tol.position)
+        return got
+
     def obstacles(self, container: Shape, placed: tuple[Shape, ...]) -> ObstacleSet:
         if not self.part_in_part:
             placed = tuple(p.without_holes() if p.holes else p for p in placed)
@@ -177,7 +185,11 @@ class Placer:
             obs = self.obstacles(c, near)
             solver = None
             if ptype.continuous and orientations is None:
-                for m in ((False, True) if ptype.mirror else (False,)):
+                # a part with an axis of symmetry is its own mirror image turned: at any angle its
+                # mirrored placements are its placements, and the mirrored question is not asked
+                # (its answer could only tie, and ties keep the unmirrored one)
+                mirrors = (False, True) if ptype.mirror and not self.mirror_repeats(ptype.base(False)) else (False,)
+                for m in mirrors:
                     self.budget.tick(hard)
                     v = self._rotating(ptype.base(m), obs)
                     if v is not None:
