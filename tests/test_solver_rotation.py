@@ -319,6 +319,43 @@ def test_bottom_left_rotating_is_the_whole_free_spaces_bottom_left(scene, nearly
     assert poly.difference(allowed_region(obs)).area <= 1e-6 * poly.length
 
 
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow], derandomize=True)
+@given(scenes(), st.floats(-7.0, 7.0), st.floats(0.0, 7.0))
+def test_the_contacts_of_a_range_are_every_contact_with_an_arc_there(scene, lo, span):
+    # ContactBuilder.contacts(range) drops, before making them, the contacts whose direction-test
+    # arc misses the range: every contact with an arc there is kept, in the same order, and every
+    # one dropped has none (ContactData.arcs, the math module's angles)
+    from polyplace_cli.solver.rotation_contacts import ContactBuilder
+
+    part, obs = scene
+    tol = tol_for(obs)
+    b = ContactBuilder(part, obs, tol)
+    every = b.contacts()
+    kept = b.contacts((lo, lo + span), tol.angle)
+    key = [(c.contact, c.part_vertex, c.obstacle_vertex) for c in every]
+    got = [(c.contact, c.part_vertex, c.obstacle_vertex) for c in kept]
+    assert set(got) <= set(key) and got == [k for k in key if k in set(got)]
+    with_arcs = [k for k, c in zip(key, every) if c.arcs(lo, lo + span, tol.angle)]
+    assert set(with_arcs) <= set(got)
+    if span >= 2 * math.pi:
+        assert got == key
+
+
+def test_a_question_over_part_of_the_turn_is_answered_as_with_every_contact(monkeypatch):
+    # the contacts dropped for a range have infinite bounds and are never swept: the same answer,
+    # bit for bit, as with every contact made
+    from polyplace_cli.solver import rotation_contacts
+
+    part = star(5, 0.35, 0.9, 0.1)
+    obs = ObstacleSet(rect(0, 0, 4.5, 3.0), (rect(0, 0, 1.2, 1.0), star(4, 0.2, 0.5, 0.3).translated(3.0, 1.0)))
+    tol = tol_for(obs)
+    fewer = bottom_left_rotating(part, obs, tol, (0.3, 0.3 + 2 * math.pi / 5))
+    monkeypatch.setattr(rotation_contacts, "_arcs_may_meet", lambda valid, angle_range, margin: None)
+    every = bottom_left_rotating(part, obs, tol, (0.3, 0.3 + 2 * math.pi / 5))
+    assert fewer is not None and (fewer.angle, fewer.x, fewer.y) == (every.angle, every.x, every.y)
+    assert fewer.contacts == every.contacts
+
+
 def test_contact_lower_bounds_hold_and_are_tight():
     """The lower bound of each contact's objective, computed exactly at the hull's breakpoints, is
     never above the least value a dense sampling of (θ, ξ) finds, and is that value where the

@@ -204,9 +204,15 @@ def rotational_symmetry(shape: Shape, eps: float) -> int:
     A symmetry holds within ``eps``: the best placement over a k-th of the turn is the best over the
     whole turn to that much (and, computed for the part as it is, feasible whatever).
     """
-    n = len(_outline(shape, eps)[0])
+    outline = _outline(shape, eps)
+    n = len(outline[0])
     for k in sorted((k for k in range(2, n + 1) if n % k == 0), reverse=True):
-        if translate_of(shape, shape.placed(2 * math.pi / k), eps):
+        turned = shape.placed(2 * math.pi / k)
+        # the outline turned, not made again from the turned rings (a Python loop per vertex where
+        # vertices lie on straight edges, for every order tried)
+        R = rotation_matrix(2 * math.pi / k)
+        if _may_be_translate(shape, turned, eps) and _same_outline(shape, outline, turned,
+                                                                   tuple(r @ R.T for r in outline), eps):
             return k
     return 1
 
@@ -220,7 +226,8 @@ def mirror_is_turned(shape: Shape, eps: float) -> bool:
     outline edge of the same length: each such edge gives one angle to try.
     """
     mirrored = shape.transformed(((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)))
-    cs, cm = _outline(shape, eps)[0], _outline(mirrored, eps)[0]
+    outline, moutline = _outline(shape, eps), _outline(mirrored, eps)
+    cs, cm = outline[0], moutline[0]
     if len(cs) != len(cm) or len(cs) < 3:
         return False
     es, em = np.roll(cs, -1, axis=0) - cs, np.roll(cm, -1, axis=0) - cm
@@ -229,6 +236,9 @@ def mirror_is_turned(shape: Shape, eps: float) -> bool:
     b = math.atan2(float(em[j, 1]), float(em[j, 0]))
     for i in np.flatnonzero(np.abs(ls - lm[j]) <= 4 * eps):
         phi = b - math.atan2(float(es[i, 1]), float(es[i, 0]))
-        if translate_of(shape, mirrored.placed(-phi), eps):
+        turned = mirrored.placed(-phi)
+        R = rotation_matrix(-phi)
+        if _may_be_translate(shape, turned, eps) and _same_outline(shape, outline, turned,
+                                                                   tuple(r @ R.T for r in moutline), eps):
             return True
     return False

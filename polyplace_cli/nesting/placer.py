@@ -130,9 +130,13 @@ class Placer:
 
         # a part with a symmetry of order k is asked over a k-th of the turn: the rest repeats it
         # (the samples' star: 4.2 -> 0.9 s a question, the same placement)
-        turn = 2.0 * math.pi / self.symmetry(shape)
+        k = self.symmetry(shape)
+        # the first incumbent's fixed-angle seeds as far apart as over a whole turn (16 a turn, the
+        # period's two ends included): a 360-gon asked over one degree spent half its time on 16
+        seeds = 16 if k == 1 else max(2, math.ceil(16 / k) + 1)
         try:
-            return self._rotation_mod.bottom_left_rotating(shape, obstacles, self.tol, (0.0, turn), stop=stop)
+            return self._rotation_mod.bottom_left_rotating(shape, obstacles, self.tol, (0.0, 2.0 * math.pi / k),
+                                                           seed_angles=seeds, stop=stop)
         except Interrupted:
             raise Exhausted() from None
 

@@ -835,7 +835,9 @@ def bottom_left_rotating(part: Shape, obstacles: ObstacleSet, tol: Tolerance,
     discs = probe_discs(part)
     cut_rate = _CutRate()
     builder = ContactBuilder(part, obstacles, tol)
-    contacts = builder.contacts()
+    # only those with a direction-test arc in the range: the others would have an infinite bound
+    # and never be swept (a part asked over its symmetry's period keeps a k-th of them or so)
+    contacts = builder.contacts((lo, hi), tol.angle)
     if not contacts:
         return None
     best = _Best(part, tol, allowed)

@@ -69,6 +69,32 @@ def _valid_forms(u0, v0, u1, v1) -> np.ndarray:
     return out
 
 
+#: how far past a range a direction-test arc computed in numpy may end and still be kept: far past
+#: the rounding between numpy's and the math module's angles (ContactData.arcs), and the tolerances
+ARC_MARGIN = 1e-6
+
+
+def _arcs_may_meet(valid: np.ndarray, angle_range, margin: float) -> np.ndarray | None:
+    """For direction-test forms ``valid`` (``(..., 2, 3)``, as ContactData.valid): may the arc where
+    the test holds (ContactData.arcs) meet ``angle_range``? None for no range or a full turn (every
+    arc meets it). The arcs as ContactData.arcs makes them, in numpy, kept ``margin`` wider: a
+    contact dropped here has no arc in the range."""
+    if angle_range is None:
+        return None
+    lo, hi = float(angle_range[0]), float(angle_range[1])
+    if hi - lo >= TWO_PI - margin:
+        return None
+    phi0 = np.arctan2(valid[..., 0, 1], valid[..., 0, 0])
+    phi1 = np.arctan2(valid[..., 1, 1], valid[..., 1, 0])
+    d = phi1 - phi0
+    delta = d - TWO_PI * np.round(d / TWO_PI)  # math.remainder's, to rounding
+    start = np.where(delta >= 0, phi1, phi0) - math.pi / 2
+    length = np.where(delta >= 0, math.pi - delta, math.pi + delta)
+    first = lo + np.mod(start - lo, TWO_PI)  # the arc's first start at or past lo
+    return (length >= -margin) & ((first <= hi + margin)
+                                  | (first - TWO_PI + np.maximum(length, 0.0) >= lo - margin))
+
+
 def _cross(u, v):
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
@@ -208,12 +234,17 @@ class ContactBuilder:
         self._outer = part.outer
 
     # -- contacts ----------------------------------------------------------------
-    def contacts(self) -> list[ContactData]:
+    def contacts(self, angle_range: tuple[float, float] | None = None, atol: float = 0.0) -> list[ContactData]:
         """Every contact that passes the convexity test, vertex–edge ones first (part vertex, then
         obstacle edge), then edge–vertex ones (obstacle vertex, then part edge).
 
         Their arrays are made for all at once and each contact holds read-only views of them (a
-        question on a sheet of 130,000 contacts spent a second making them one at a time)."""
+        question on a sheet of 130,000 contacts spent a second making them one at a time).
+
+        ``angle_range`` ``(lo, hi)``: only the contacts whose direction-test arc may meet it (wider
+        by a margin past rounding and the angle tolerance ``atol``), in the same order: the others
+        have no arcs there (:meth:`ContactData.arcs` is empty) and would only be made to be dropped
+        (a 360-gon beside three placed copies, asked over its period of one degree: 6,860 of 781,920)."""
         P, E = self.P, self.E
         out: list[ContactData] = []
         if len(E) == 0:
@@ -238,9 +269,10 @@ class ContactBuilder:
             boxes = np.stack([lo_x - r, lo_y - r, hi_x + r, hi_y + r], axis=-1).tolist()
             x_lower = lo_x.tolist()
             e_ring, e_local = E.ring.tolist(), E.local.tolist()
+            meets = _arcs_may_meet(valid, angle_range, ARC_MARGIN + 4 * atol)
             for a, J in enumerate(Js.tolist()):
                 ring, local, row, box = int(P.ring[J]), int(P.local[J]), valid[a], boxes[a]
-                for k in range(len(E)):
+                for k in (range(len(E)) if meets is None else np.flatnonzero(meets[a]).tolist()):
                     c = Contact(ContactKind.VERTEX_EDGE, ring, local, e_ring[k], e_local[k])
                     out.append(ContactData(c, A[k], neg_p[J], d[k], zero, row[k], True, tuple(box[k]), x_lower[k],
                                            J, k))
@@ -255,11 +287,12 @@ class ContactBuilder:
             neg_w = _frozen(-pw)
             r = self.reach_edge
             p_ring, p_local = P.ring.tolist(), P.local.tolist()
+            meets = _arcs_may_meet(valid, angle_range, ARC_MARGIN + 4 * atol)
             for a, S in enumerate(Ss.tolist()):
                 ex, ey = float(ep[S, 0]), float(ep[S, 1])
                 boxes = np.stack([ex - r, ey - r, ex + r, ey + r], axis=-1).tolist()
                 ring, local, row = int(E.ring[S]), int(E.local[S]), valid[a]
-                for t in range(len(P)):
+                for t in (range(len(P)) if meets is None else np.flatnonzero(meets[a]).tolist()):
                     c = Contact(ContactKind.EDGE_VERTEX, p_ring[t], p_local[t], ring, local)
                     out.append(ContactData(c, A[S], neg_p[t], zero, neg_w[t], row[t], True, tuple(boxes[t]), ex,
                                            t, S))
