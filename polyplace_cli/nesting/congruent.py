@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from ..geometry import Shape, rotation_matrix
+from .items import mirrored_shape
 
 __all__ = ["Congruence", "translate_of", "distinct_orientations", "rotational_symmetry", "mirror_is_turned"]
 
@@ -207,12 +208,7 @@ def rotational_symmetry(shape: Shape, eps: float) -> int:
     outline = _outline(shape, eps)
     n = len(outline[0])
     for k in sorted((k for k in range(2, n + 1) if n % k == 0), reverse=True):
-        turned = shape.placed(2 * math.pi / k)
-        # the outline turned, not made again from the turned rings (a Python loop per vertex where
-        # vertices lie on straight edges, for every order tried)
-        R = rotation_matrix(2 * math.pi / k)
-        if _may_be_translate(shape, turned, eps) and _same_outline(shape, outline, turned,
-                                                                   tuple(r @ R.T for r in outline), eps):
+        if _turned_is_translate(shape, outline, shape, outline, 2 * math.pi / k, eps):
             return k
     return 1
 
@@ -225,7 +221,7 @@ def mirror_is_turned(shape: Shape, eps: float) -> bool:
     the other. The turn, if there is one, takes the mirror image's longest outline edge onto an
     outline edge of the same length: each such edge gives one angle to try.
     """
-    mirrored = shape.transformed(((-1.0, 0.0, 0.0), (0.0, 1.0, 0.0)))
+    mirrored = mirrored_shape(shape)
     outline, moutline = _outline(shape, eps), _outline(mirrored, eps)
     cs, cm = outline[0], moutline[0]
     if len(cs) != len(cm) or len(cs) < 3:
@@ -236,9 +232,16 @@ def mirror_is_turned(shape: Shape, eps: float) -> bool:
     b = math.atan2(float(em[j, 1]), float(em[j, 0]))
     for i in np.flatnonzero(np.abs(ls - lm[j]) <= 4 * eps):
         phi = b - math.atan2(float(es[i, 1]), float(es[i, 0]))
-        turned = mirrored.placed(-phi)
-        R = rotation_matrix(-phi)
-        if _may_be_translate(shape, turned, eps) and _same_outline(shape, outline, turned,
-                                                                   tuple(r @ R.T for r in moutline), eps):
+        if _turned_is_translate(shape, outline, mirrored, moutline, -phi, eps):
             return True
     return False
+
+
+def _turned_is_translate(shape: Shape, outline, other: Shape, other_outline, angle: float, eps: float) -> bool:
+    """Is ``other`` turned by ``angle`` a translate of ``shape`` (:func:`translate_of`), given both
+    outlines? The turned outline is ``other_outline`` turned, not made again from the turned rings (a
+    Python loop per vertex where vertices lie on straight edges, for every angle tried)."""
+    turned = other.placed(angle)
+    R = rotation_matrix(angle)
+    return _may_be_translate(shape, turned, eps) and _same_outline(shape, outline, turned,
+                                                                   tuple(r @ R.T for r in other_outline), eps)

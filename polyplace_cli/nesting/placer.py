@@ -88,8 +88,8 @@ class Placer:
         self._boxes: dict = {}  # sheet piece -> _Boxes of its placed parts
         self._box_like: dict = {}  # sheet piece -> whether it is exactly its bounding box
         self._distinct: dict = {}  # (shape, orientations) -> those not a translate of an earlier one
-        self._symmetry: dict = {}  # shape -> the order of its rotational symmetry
-        self._mirror_turned: dict = {}  # shape -> whether its mirror image is itself turned
+        # ("order", shape) -> its rotational symmetry's order; ("axis", shape) -> its mirror image turned
+        self._symmetries: dict = {}
         self._rotation_mod = None
 
     # -- the solver, in one place ------------------------------------------
@@ -154,16 +154,17 @@ class Placer:
 
     def symmetry(self, shape: Shape) -> int:
         """The order of ``shape``'s rotational symmetry (congruent.rotational_symmetry), once per shape."""
-        got = self._symmetry.get(shape)
-        if got is None:
-            got = self._symmetry[shape] = rotational_symmetry(shape, 1e-3 * self.tol.position)
-        return got
+        return self._memo("order", shape, rotational_symmetry)
 
     def mirror_repeats(self, shape: Shape) -> bool:
         """Is ``shape``'s mirror image ``shape`` turned (congruent.mirror_is_turned), once per shape?"""
-        got = self._mirror_turned.get(shape)
+        return self._memo("axis", shape, mirror_is_turned)
+
+    def _memo(self, what: str, shape: Shape, test):
+        key = (what, shape)
+        got = self._symmetries.get(key)
         if got is None:
-            got = self._mirror_turned[shape] = mirror_is_turned(shape, 1e-3 * self.tol.position)
+            got = self._symmetries[key] = test(shape, 1e-3 * self.tol.position)
         return got
 
     def obstacles(self, container: Shape, placed: tuple[Shape, ...]) -> ObstacleSet:

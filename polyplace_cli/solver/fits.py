@@ -334,11 +334,8 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
     slack = 1e-9 * scale
 
     def where(t, x):
-        c, s = np.cos(t)[None, :], np.sin(t)[None, :]
-        ex, ey = cd.e[0] + c * cd.f[0] - s * cd.f[1], cd.e[1] + s * cd.f[0] + c * cd.f[1]
-        wx = cd.U0[0] + c * A1[:, :1] - s * A1[:, 1:] + x[None, :] * ex
-        wy = cd.U0[1] + s * A1[:, :1] + c * A1[:, 1:] + x[None, :] * ey
-        return wx, wy
+        return _disc_centres(cd.U0[0], cd.U0[1], A1[:, :1], A1[:, 1:], cd.e[0], cd.e[1], cd.f[0], cd.f[1],
+                             np.cos(t)[None, :], np.sin(t)[None, :], x[None, :])
 
     if objective is not None:
         AH = cd.U1[None, :] + objective[0]  # the hull's vertices about the contact's point
@@ -400,6 +397,14 @@ def disc_arcs(allowed: AllowedRegion, cd, arcs, discs: list[tuple[np.ndarray, fl
     return out
 
 
+def _disc_centres(u0x, u0y, a1x, a1y, ex, ey, fx, fy, c, s, x):
+    """Where a disc's centre is at angle θ (``c, s`` its cosine and sine) and ξ = ``x`` along a
+    contact: ``U0 + R_θ (U1 + centre) + ξ (e + R_θ f)``, ``a1`` = U1 + centre, every argument
+    broadcast against the others (disc_arcs' cells of one contact, clear_nowhere's of many)."""
+    dx, dy = ex + c * fx - s * fy, ey + s * fx + c * fy
+    return u0x + c * a1x - s * a1y + x * dx, u0y + s * a1x + c * a1y + x * dy
+
+
 def _disc_gaps(allowed: AllowedRegion, wx: np.ndarray, wy: np.ndarray, R, reach) -> np.ndarray:
     """The distances ``g`` of the disc centres ``(wx, wy)`` (discs by rows) to the eroded pieces, as
     far as the cells' tests ``g + reach >= R`` and ``g - reach >= R`` need them: each test gives
@@ -407,8 +412,8 @@ def _disc_gaps(allowed: AllowedRegion, wx: np.ndarray, wy: np.ndarray, R, reach)
     capped there, and once one below ``R - reach`` (less the margin) is found the others are not
     measured: the pieces past the cap, and the rest of a point's once it is under the stop, are
     not walked (most of the cells of a crowded sheet die, a disc deep in a placed part)."""
-    R, reach = np.broadcast_arrays(np.asarray(R, dtype=float), np.asarray(reach, dtype=float))
-    R, reach = np.broadcast_to(R, wx.shape), np.broadcast_to(reach, wx.shape)
+    R = np.broadcast_to(np.asarray(R, dtype=float), wx.shape)
+    reach = np.broadcast_to(np.asarray(reach, dtype=float), wx.shape)
     margin = 1e-9 * (np.abs(R) + np.abs(reach))
     got = allowed.distances(wx.ravel(), wy.ravel(), cap=(R + reach + margin).ravel(),
                             stop=(R - reach - margin).ravel())
@@ -469,10 +474,8 @@ def clear_nowhere(allowed: AllowedRegion, cds, arcs_list, discs: list[tuple[np.n
     t = a[arc] + (2 * it + 1) * ht[arc]
     x = (2 * ix + 1) * hx[arc]
     o = owner[arc]
-    c, s = np.cos(t), np.sin(t)
-    ex, ey = e[o, 0] + c * f[o, 0] - s * f[o, 1], e[o, 1] + s * f[o, 0] + c * f[o, 1]
-    wx = U0[o, 0] + c * A1[o, :, 0].T - s * A1[o, :, 1].T + x * ex  # (k, cells)
-    wy = U0[o, 1] + s * A1[o, :, 0].T + c * A1[o, :, 1].T + x * ey
+    wx, wy = _disc_centres(U0[o, 0], U0[o, 1], A1[o, :, 0].T, A1[o, :, 1].T, e[o, 0], e[o, 1], f[o, 0], f[o, 1],
+                           np.cos(t), np.sin(t), x)  # (k, cells)
     reach = L_t[o].T * ht[arc] + L_x[o] * hx[arc] + 1e-9 * scale[o]
     g = _disc_gaps(allowed, wx, wy, R[:, None], reach)
     live = (g + reach >= R[:, None]).all(axis=0)

@@ -795,8 +795,9 @@ def _dead(builder, contacts, which, own, allowed, discs, best: _Best, widths: _W
     if cds:
         gone = clear_nowhere(allowed, cds, arcs_list, discs)
         out[np.array(pos)] = gone
-        for arcs in (arcs for arcs, g in zip(arcs_list, gone) if g):
-            cut_rate.count(arcs, [])
+        for arcs, g in zip(arcs_list, gone):
+            if g:
+                cut_rate.count(arcs, [])
     return out
 
 
